@@ -1,0 +1,497 @@
+"""Operational-space control laws of the thesis (chapters 3-4), free of any simulator.
+
+Every function takes model quantities (Jacobian, mass matrix, bias torques, pose, wrench) as
+plain arrays and returns arrays, so each law is tested with synthetic matrices. Where Lambda is
+computed: :func:`task_inertia` (eq. 3.40). The controller class
+:class:`OperationalSpaceController` composes them:
+
+    Gamma = J^T F + N^T Gamma_0,        F = Lambda Omega F*_motion + mu + p + F_active_force
+
+with F*_motion from eq. 4.1 (plus the approach damping of eq. 4.18-4.19), F_active_force from
+eq. 4.16, N^T = I - J^T Jbar^T (eq. 3.41-3.43) and Gamma_0 the null-space torques of eq. 4.3
+(dissipation and singularity escape) and 4.6 (obstacle potentials).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from js10_env.errors import ConfigError, InputError
+from js10_env.model import ModelState
+
+InverseMethod = Literal["robust", "plain"]
+OrientationError = Literal["axis_angle", "euler_zxz"]
+
+POSITION_AXES: tuple[int, ...] = (0, 1, 2)
+ALL_AXES: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
+
+
+# --------------------------------------------------------------------------- model quantities
+
+
+def task_inertia(
+    jacobian: np.ndarray,
+    mass_matrix_inv: np.ndarray,
+    method: InverseMethod = "robust",
+    floor: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lambda and Lambda^-1 of the task (eq. 3.40: Lambda^-1 = J A^-1 J^T).
+
+    ``plain`` inverts Lambda^-1 exactly (the thesis; unbounded near a singularity). ``robust``
+    (default) inverts Lambda^-1 = V diag(sigma) V^T eigenvalue by eigenvalue: 1/sigma where
+    sigma >= ``floor`` (exactly the plain inverse away from singularities), and sigma/floor^2
+    below it, which falls to 0 instead of growing without bound in a singular direction. The
+    apparent task mass is then at most 1/floor (units of Lambda), and the task force J^T Lambda
+    F* stays bounded at the singularity.
+    """
+    lambda_inv = jacobian @ mass_matrix_inv @ jacobian.T
+    if method == "plain":
+        return np.linalg.inv(lambda_inv), lambda_inv
+    sigma, vecs = np.linalg.eigh(lambda_inv)
+    if sigma[0] >= floor:
+        inv_sigma = 1.0 / sigma
+    else:
+        inv_sigma = np.where(sigma >= floor, 1.0 / np.maximum(sigma, floor), np.maximum(sigma, 0.0) / (floor * floor))
+    return (vecs * inv_sigma) @ vecs.T, lambda_inv
+
+
+def dynamically_consistent_inverse(jacobian: np.ndarray, mass_matrix_inv: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Jbar = A^-1 J^T Lambda, the dynamically consistent generalized inverse of J (eq. 3.41-3.43)."""
+    return mass_matrix_inv @ jacobian.T @ lam
+
+
+def null_space_projector(jacobian: np.ndarray, jbar: np.ndarray) -> np.ndarray:
+    """N^T = I - J^T Jbar^T (eq. 3.41): torques N^T Gamma_0 cause no task acceleration (eq. 3.43)."""
+    n = jacobian.shape[1]
+    return np.eye(n) - jacobian.T @ jbar.T
+
+
+def operational_space_terms(
+    jacobian: np.ndarray,
+    jdot_qdot: np.ndarray,
+    mass_matrix_inv: np.ndarray,
+    coriolis: np.ndarray,
+    gravity: np.ndarray,
+    method: InverseMethod = "robust",
+    floor: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Lambda, mu, p and Jbar of eq. 3.38 (redundant form): mu = Jbar^T b - Lambda Jdot qdot,
+    p = Jbar^T g."""
+    lam, _ = task_inertia(jacobian, mass_matrix_inv, method, floor)
+    jbar = dynamically_consistent_inverse(jacobian, mass_matrix_inv, lam)
+    mu = jbar.T @ coriolis - lam @ jdot_qdot
+    p = jbar.T @ gravity
+    return lam, mu, p, jbar
+
+
+def decoupled_force(lam: np.ndarray, f_star: np.ndarray, mu: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """F = Lambda F* + mu + p (eq. 3.44): the task behaves as a unit mass, Xddot = F* (eq. 3.46)."""
+    return lam @ f_star + mu + p
+
+
+# --------------------------------------------------------------------------- errors and motion
+
+
+def orientation_error_axis_angle(rotation: np.ndarray, desired: np.ndarray) -> np.ndarray:
+    """World-frame rotation-vector error log(R R_d^T) (3,): no Euler-angle singularity."""
+    return pin.log3(rotation @ desired.T)
+
+
+def euler_zxz(rotation: np.ndarray) -> np.ndarray:
+    """ZXZ Euler angles (psi, theta, phi) of R = Rz(psi) Rx(theta) Rz(phi), theta in [0, pi]
+    (the representation of the thesis's E_r, eq. 3.14; singular at theta = 0 and pi)."""
+    theta = math.acos(max(-1.0, min(1.0, rotation[2, 2])))
+    psi = math.atan2(rotation[0, 2], -rotation[1, 2])
+    phi = math.atan2(rotation[2, 0], rotation[2, 1])
+    return np.array([psi, theta, phi])
+
+
+def euler_rate_matrix(angles: np.ndarray) -> np.ndarray:
+    """E_r(X_r) of eq. 3.14: Euler-angle rates = E_r omega, for ZXZ angles (psi, theta, phi).
+
+    (The thesis's third row prints cos(theta) in one denominator; sin(theta) is correct.)
+    """
+    psi, theta = angles[0], angles[1]
+    s, c = math.sin(theta), math.cos(theta)
+    if abs(s) < 1e-9:
+        raise InputError(f"euler_zxz orientation is singular at theta = {theta!r} (sin(theta) = 0)")
+    sp, cp = math.sin(psi), math.cos(psi)
+    return np.array([[-sp * c / s, cp * c / s, 1.0], [cp, sp, 0.0], [sp / s, -cp / s, 0.0]])
+
+
+def motion_command(
+    error: np.ndarray,
+    velocity_error: np.ndarray,
+    desired_acceleration: np.ndarray,
+    kp: np.ndarray,
+    kv: np.ndarray,
+) -> np.ndarray:
+    """F* = Xddot_d - k_v (Xdot - Xdot_d) - k_p (X - X_d) (eq. 4.1); closed loop eq. 4.2."""
+    return desired_acceleration - kv * velocity_error - kp * error
+
+
+def approach_damping_gain(distance: float, kd: float, threshold: float, profile: str = "linear") -> float:
+    """Distance-dependent damping gain of eq. 4.19: Kd (1 - eps/eps_th) inside the threshold, 0 outside.
+
+    ``profile="quadratic"`` uses Kd (1 - eps/eps_th)^2, the "second-order curve" of thesis 5.5.
+    The damping acceleration is then F*_damping = -gain Xdot (eq. 4.18).
+    """
+    if threshold <= 0:
+        raise ConfigError(f"threshold must be > 0 m, got {threshold!r}")
+    if distance >= threshold:
+        return 0.0
+    ratio = 1.0 - max(distance, 0.0) / threshold
+    return kd * (ratio * ratio if profile == "quadratic" else ratio)
+
+
+# --------------------------------------------------------------------------- null-space torques
+
+
+def singularity_measures(q: np.ndarray) -> np.ndarray:
+    """S(q) of eq. 4.4 for the JS-10: cos(q3) (elbow lock at q3 = 90 deg) and sin(q5)
+    (wrist lock at q5 = 0); det J vanishes where either does."""
+    return np.array([math.cos(q[2]), math.sin(q[4])])
+
+
+def singularity_escape_torque(
+    q: np.ndarray,
+    qd: np.ndarray,
+    mass_matrix: np.ndarray,
+    gain: float,
+    threshold: float,
+    dissipation: float,
+) -> np.ndarray:
+    """Gamma_0 = -A(q) [grad V_0(q) + k_vq qdot] (eq. 4.3) with V_0 = sum 1/2 k (|S| - S_0)^2
+    for |S| < S_0 (eq. 4.4): a push away from the elbow and wrist locks plus joint dissipation.
+    Project it with N^T before applying it."""
+    grad = np.zeros(q.shape[0])
+    if gain > 0:
+        s_elbow, s_wrist = math.cos(q[2]), math.sin(q[4])
+        if abs(s_elbow) < threshold:
+            grad[2] += gain * (abs(s_elbow) - threshold) * math.copysign(1.0, s_elbow) * (-math.sin(q[2]))
+        if abs(s_wrist) < threshold:
+            grad[4] += gain * (abs(s_wrist) - threshold) * math.copysign(1.0, s_wrist) * math.cos(q[4])
+    return -mass_matrix @ (grad + dissipation * qd)
+
+
+@dataclass(frozen=True)
+class SphereObstacle:
+    """A known spherical obstacle (thesis 5.3)."""
+
+    center: tuple[float, float, float]
+    radius: float
+
+
+def obstacle_potential_force(
+    point: np.ndarray, point_radius: float, obstacle: SphereObstacle, gain: float, influence: float
+) -> tuple[np.ndarray, float]:
+    """F*_psp = -grad U_o of eq. 4.7 at one PSP, and the clearance f(X) used.
+
+    U_o = 1/2 k_o (1/f - 1/f_0)^2 for f <= f_0 (influence distance), 0 beyond, with f the
+    clearance between the PSP's sphere (``point_radius``) and the obstacle's surface.
+    """
+    offset = point - np.asarray(obstacle.center)
+    dist = float(np.linalg.norm(offset))
+    clearance = dist - obstacle.radius - point_radius
+    if clearance >= influence or dist < 1e-12:
+        return np.zeros(3), clearance
+    f = max(clearance, 1e-3)
+    magnitude = gain * (1.0 / f - 1.0 / influence) / (f * f)
+    return magnitude * offset / dist, clearance
+
+
+def obstacle_avoidance_torque(
+    points: list[np.ndarray],
+    point_jacobians: list[np.ndarray],
+    point_radii: list[float],
+    mass_matrix_inv: np.ndarray,
+    obstacle: SphereObstacle,
+    gain: float,
+    influence: float,
+    floor: float = 1e-3,
+) -> tuple[np.ndarray, float]:
+    """Gamma_o = sum_i J_i^T Lambda_i F*_psp_i (eq. 4.5-4.6) and the smallest PSP clearance.
+
+    Lambda_i is the PSP's own (robust) task inertia, so F*_psp is an acceleration as in the
+    thesis. Project the result with N^T to keep the main task undisturbed (thesis 4.3).
+    """
+    torque = np.zeros(mass_matrix_inv.shape[0])
+    min_clearance = math.inf
+    for point, jac, radius in zip(points, point_jacobians, point_radii, strict=True):
+        force, clearance = obstacle_potential_force(point, radius, obstacle, gain, influence)
+        min_clearance = min(min_clearance, clearance)
+        if force.any():
+            lam, _ = task_inertia(jac, mass_matrix_inv, "robust", floor)
+            torque += jac.T @ (lam @ force)
+    return torque, min_clearance
+
+
+# --------------------------------------------------------------------------- selection matrices
+
+
+def selection_matrices(
+    task_rotation: np.ndarray, force_axes: tuple[bool, bool, bool], moment_axes: tuple[bool, bool, bool] = (False, False, False)
+) -> tuple[np.ndarray, np.ndarray]:
+    """Omega and Omega-bar (eq. 4.8-4.13) for a task frame with rotation S (task axes in world).
+
+    ``force_axes[i]`` is True where task-frame axis i is force-controlled (sigma_F = 0 there);
+    ``moment_axes`` likewise for moments. Omega selects motion, Omega-bar = I - Omega force.
+    """
+    sigma_f = np.diag([0.0 if f else 1.0 for f in force_axes])
+    sigma_m = np.diag([0.0 if m else 1.0 for m in moment_axes])
+    s = np.asarray(task_rotation, dtype=float)
+    omega = np.zeros((6, 6))
+    omega[:3, :3] = s @ sigma_f @ s.T
+    omega[3:, 3:] = s @ sigma_m @ s.T
+    return omega, np.eye(6) - omega
+
+
+# --------------------------------------------------------------------------- the controller
+
+
+def _check_vector(name: str, value: np.ndarray, size: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (size,):
+        raise InputError(f"{name} must have shape ({size},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+def _per_axis(name: str, value: float | tuple[float, ...], low: float, high: float) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy() if np.ndim(value) == 0 else np.asarray(value, dtype=float)
+    if arr.shape != (6,) or not np.all(np.isfinite(arr)) or np.any(arr < low) or np.any(arr > high):
+        raise ConfigError(f"{name} must be a number or 6 numbers in [{low}, {high}], got {value!r}")
+    return arr
+
+
+@dataclass(frozen=True)
+class OSCConfig:
+    """Gains and options of :class:`OperationalSpaceController`."""
+
+    task_axes: tuple[int, ...] = ALL_AXES
+    """Controlled operational axes, indices into (x, y, z, rx, ry, rz): (0, 1, 2) for the
+    3-DOF position task, all six for the 6-DOF task."""
+    kp: float | tuple[float, ...] = (400.0, 400.0, 400.0, 400.0, 400.0, 400.0)
+    """Stiffness k_p of eq. 4.1 per axis (1/s^2; the decoupled task is a unit mass)."""
+    damping_ratio: float | tuple[float, ...] = 1.0
+    """k_v = 2 zeta sqrt(k_p) per axis."""
+    compensate_coriolis: bool = True
+    """Use mu-hat = mu; False gives mu-hat = 0, which the thesis prefers to a poor estimate."""
+    compensate_null_space_bias: bool = True
+    """Also compensate g (and b) in the null space, N^T (b + g), so that redundant joints do not
+    sag under gravity. False is the thesis's literal F = Lambda F* + mu + p, Gamma = J^T F."""
+    inertia_inverse: InverseMethod = "robust"
+    """How Lambda = (J A^-1 J^T)^-1 is inverted: ``robust`` damped inverse or ``plain``."""
+    inverse_floor: float = 5e-4
+    """Eigenvalue floor of the robust inverse (units of Lambda^-1, 1/kg for position axes):
+    Lambda is exact above it and bounded by 1/floor below it. The smallest eigenvalue in the
+    JS-10's ordinary workspace is about 4e-3 for the 6-DOF task."""
+    orientation_error: OrientationError = "axis_angle"
+    """``axis_angle`` (default, no representation singularity) or the thesis's ``euler_zxz``
+    with E(X) of eq. 3.13-3.14."""
+    null_space_dissipation: float = 10.0
+    """k_vq of eq. 4.3 (1/s): joint damping through -A k_vq qdot in the null space."""
+    singularity_gain: float = 0.0
+    """k of the escape potential eq. 4.4 (0 disables it)."""
+    singularity_threshold: float = 0.2
+    """S_0 of eq. 4.4: the potential acts where |cos q3| or |sin q5| is below it."""
+    force_kp: float = 1.0
+    """Proportional force gain on the force error (dimensionless), eq. 4.16."""
+    force_ki: float = 10.0
+    """Integral force gain (1/s), active only while in contact, with anti-windup."""
+    force_kv: float = 20.0
+    """Velocity damping on force-controlled axes (1/s), times Lambda."""
+    force_integral_limit: float = 20.0
+    """Anti-windup bound on the integrated force error (N)."""
+    contact_threshold: float = 1.0
+    """Measured normal force (N) above which the tool is taken to be in contact."""
+
+    def __post_init__(self) -> None:
+        axes = tuple(self.task_axes)
+        if not axes or len(set(axes)) != len(axes) or any(a not in ALL_AXES for a in axes):
+            raise ConfigError(f"task_axes must be distinct indices in 0..5, got {self.task_axes!r}")
+        _per_axis("kp", self.kp, 0.0, 1e5)
+        _per_axis("damping_ratio", self.damping_ratio, 0.0, 10.0)
+        if self.inertia_inverse not in ("robust", "plain"):
+            raise ConfigError(f"inertia_inverse must be 'robust' or 'plain', got {self.inertia_inverse!r}")
+        if self.orientation_error not in ("axis_angle", "euler_zxz"):
+            raise ConfigError(f"orientation_error must be 'axis_angle' or 'euler_zxz', got {self.orientation_error!r}")
+        for name in (
+            "inverse_floor",
+            "null_space_dissipation",
+            "singularity_gain",
+            "singularity_threshold",
+            "force_kp",
+            "force_ki",
+            "force_kv",
+            "force_integral_limit",
+            "contact_threshold",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
+        if self.inertia_inverse == "robust" and self.inverse_floor <= 0:
+            raise ConfigError("inverse_floor must be > 0 with inertia_inverse='robust'")
+        if not 0 < self.singularity_threshold <= 1:
+            raise ConfigError(f"singularity_threshold must be in (0, 1], got {self.singularity_threshold!r}")
+
+
+@dataclass
+class MotionTarget:
+    """Desired operational motion X_d, Xdot_d, Xddot_d (eq. 4.1); rotation is ignored for
+    position-only tasks."""
+
+    position: np.ndarray
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    acceleration: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+
+@dataclass
+class ForceTarget:
+    """Force-controlled axes and set-point (eq. 4.8-4.16).
+
+    ``wrench`` is the wrench the tool applies to the environment, in the world frame (the
+    thesis's F_contact; -5 N along z presses down on a horizontal surface).
+    """
+
+    task_rotation: np.ndarray
+    force_axes: tuple[bool, bool, bool]
+    wrench: np.ndarray
+    moment_axes: tuple[bool, bool, bool] = (False, False, False)
+
+
+@dataclass
+class ControlOutput:
+    """Torques and the terms that made them (for logging and tests)."""
+
+    torque: np.ndarray
+    f_star: np.ndarray
+    task_force: np.ndarray
+    null_torque: np.ndarray
+    lam: np.ndarray
+    error: np.ndarray
+
+
+class OperationalSpaceController:
+    """The thesis's unified motion and force controller (eq. 3.44, 4.1, 4.3, 4.6, 4.15-4.19).
+
+    It holds only its configuration and the force integrator; the model quantities come in
+    each call as a :class:`ModelState`, so it never touches a simulator.
+    """
+
+    def __init__(self, config: OSCConfig | None = None) -> None:
+        self.config = config or OSCConfig()
+        c = self.config
+        self.axes = np.array(c.task_axes)
+        self.kp = _per_axis("kp", c.kp, 0.0, 1e5)
+        zeta = _per_axis("damping_ratio", c.damping_ratio, 0.0, 10.0)
+        self.kv = 2.0 * zeta * np.sqrt(self.kp)
+        self.force_integral = np.zeros(6)
+        self._rows = np.eye(6)[self.axes]
+
+    def reset(self) -> None:
+        """Clear the force integrator (call at episode start)."""
+        self.force_integral[:] = 0.0
+
+    def set_gains(self, kp: np.ndarray, damping_ratio: np.ndarray) -> None:
+        """Variable impedance: new k_p (6,) and damping ratios (6,), checked."""
+        self.kp = _per_axis("kp", tuple(kp), 0.0, 1e5)
+        zeta = _per_axis("damping_ratio", tuple(damping_ratio), 0.0, 10.0)
+        self.kv = 2.0 * zeta * np.sqrt(self.kp)
+
+    def task_error(self, state: ModelState, target: MotionTarget) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pose error (6,), the operational Jacobian rows (6, n) and Jdot qdot (6,) in the
+        representation of ``orientation_error``."""
+        err = np.empty(6)
+        err[:3] = state.position - target.position
+        if self.config.orientation_error == "axis_angle":
+            err[3:] = orientation_error_axis_angle(state.rotation, target.rotation)
+            return err, state.jacobian, state.jdot_qdot
+        angles = euler_zxz(state.rotation)
+        diff = angles - euler_zxz(target.rotation)
+        err[3:] = (diff + np.pi) % (2 * np.pi) - np.pi
+        e_r = euler_rate_matrix(angles)
+        jac = state.jacobian.copy()
+        jac[3:] = e_r @ state.jacobian[3:]
+        jdqd = state.jdot_qdot.copy()
+        jdqd[3:] = e_r @ state.jdot_qdot[3:]  # the Edot term is neglected (thesis uses mu-hat = 0)
+        return err, jac, jdqd
+
+    def compute(
+        self,
+        state: ModelState,
+        target: MotionTarget,
+        force: ForceTarget | None = None,
+        measured_wrench: np.ndarray | None = None,
+        extra_f_star: np.ndarray | None = None,
+        null_torque: np.ndarray | None = None,
+        dt: float = 0.001,
+    ) -> ControlOutput:
+        """Joint torques for one control step.
+
+        Args:
+            state: model quantities at the current (q, qdot).
+            target: desired motion of the operational point.
+            force: force-controlled axes and set-point; None for pure motion control.
+            measured_wrench: wrench the tool applies to the environment (6,), from the F/T sensor.
+            extra_f_star: added to F* (6,), e.g. the approach damping -Kd Xdot of eq. 4.18-4.19.
+            null_torque: Gamma_0 additions (n,), e.g. obstacle torques of eq. 4.6; projected by N^T.
+            dt: control period (s), for the force integrator.
+        """
+        c = self.config
+        err, jac_full, jdqd_full = self.task_error(state, target)
+        vel_err = state.twist - target.velocity
+        if c.orientation_error == "euler_zxz":
+            vel_err = jac_full @ state.qd - target.velocity
+        f_star_full = motion_command(err, vel_err, target.acceleration, self.kp, self.kv)
+        if extra_f_star is not None:
+            f_star_full = f_star_full + extra_f_star
+        axes = self.axes
+        jac = jac_full[axes]
+        lam, _ = task_inertia(jac, state.mass_matrix_inv, c.inertia_inverse, c.inverse_floor)
+        f_star = f_star_full[axes]
+        # Unified motion and force (eq. 4.15-4.16): Omega selects motion, Omega-bar force.
+        active_force = np.zeros(len(axes))
+        if force is not None:
+            if measured_wrench is None:
+                raise InputError("measured_wrench is required with a force target")
+            omega, omega_bar = selection_matrices(force.task_rotation, force.force_axes, force.moment_axes)
+            omega, omega_bar = omega[np.ix_(axes, axes)], omega_bar[np.ix_(axes, axes)]
+            f_star = omega @ f_star
+            f_err = (np.asarray(force.wrench) - measured_wrench)[axes]
+            in_contact = float(np.linalg.norm(omega_bar @ measured_wrench[axes])) > c.contact_threshold
+            if in_contact:
+                self.force_integral[axes] = np.clip(
+                    self.force_integral[axes] + c.force_ki * f_err * dt, -c.force_integral_limit, c.force_integral_limit
+                )
+            f_servo = omega_bar @ (np.asarray(force.wrench)[axes] + c.force_kp * f_err + self.force_integral[axes])
+            damping = -c.force_kv * (omega_bar @ state.twist[axes])
+            if extra_f_star is not None:  # approach damping acts on the force axes too
+                damping = damping + omega_bar @ extra_f_star[axes]
+            active_force = f_servo + lam @ damping
+        # Decoupling (eq. 3.44); bias terms through the task or the whole joint space.
+        f_task = lam @ (f_star - (jdqd_full[axes] if c.compensate_coriolis else 0.0)) + active_force
+        torque = jac.T @ f_task
+        bias = state.coriolis + state.gravity if c.compensate_coriolis else state.gravity
+        need_projector = len(axes) < state.qd.shape[0] or null_torque is not None
+        gamma0 = np.zeros(state.qd.shape[0])
+        if need_projector:
+            jbar = state.mass_matrix_inv @ jac.T @ lam
+            n_t = null_space_projector(jac, jbar)
+            gamma0 = singularity_escape_torque(
+                state.q, state.qd, state.mass_matrix, c.singularity_gain, c.singularity_threshold, c.null_space_dissipation
+            )
+            if null_torque is not None:
+                gamma0 = gamma0 + null_torque
+            # N^T bias + J^T Jbar^T bias = bias: full compensation, or the task part only.
+            torque = torque + n_t @ gamma0 + (bias if c.compensate_null_space_bias else jac.T @ (jbar.T @ bias))
+        else:
+            torque = torque + bias
+        return ControlOutput(torque, f_star, f_task, gamma0, lam, err)

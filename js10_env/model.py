@@ -1,0 +1,148 @@
+"""The controller's own analytic model of the arm, computed with Pinocchio.
+
+:class:`AnalyticModel` wraps a Pinocchio model loaded from the nominal MJCF of
+:mod:`js10_env.arm` and returns, for a state (q, qdot), everything the operational-space
+controller needs in one :class:`ModelState`: the operational point's pose and twist, its
+Jacobian J (LOCAL_WORLD_ALIGNED, thesis eq. 3.9-3.11), Jdot qdot, the joint-space mass matrix
+A(q) (eq. 3.22), its inverse, b(q, qdot) (eq. 3.24) and g(q) (eq. 3.26). The operational-space
+quantities Lambda, mu, p (eq. 3.38-3.40) are computed from these in
+:mod:`js10_env.control.osc`, which never touches a simulator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from js10_env.arm import TOOL_TIP_SITE, ArmSpec, write_model_file
+from js10_env.errors import InputError, ModelFileError
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass
+class ModelState:
+    """Model quantities at one state; arrays are owned by the caller after ``update``.
+
+    Twist and Jacobian rows are (linear; angular) in the world frame, about the operational point.
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    position: np.ndarray
+    """Operational point position (3,)."""
+    rotation: np.ndarray
+    """Operational frame orientation (3, 3), columns are its axes in the world frame."""
+    twist: np.ndarray
+    """Linear and angular velocity of the operational frame (6,) = J qdot."""
+    jacobian: np.ndarray
+    """J (6, n), eq. 3.11 in LOCAL_WORLD_ALIGNED."""
+    jdot_qdot: np.ndarray
+    """Jdot qdot (6,): the operational acceleration at qddot = 0."""
+    mass_matrix: np.ndarray
+    """A(q) (n, n), symmetric, rotor inertias included (eq. 3.22)."""
+    mass_matrix_inv: np.ndarray
+    """A(q)^-1 (n, n)."""
+    coriolis: np.ndarray
+    """b(q, qdot) (n,), centrifugal and Coriolis torques (eq. 3.24)."""
+    gravity: np.ndarray
+    """g(q) (n,), gravity torques (eq. 3.26)."""
+
+
+class AnalyticModel:
+    """Pinocchio model of an :class:`ArmSpec` arm, evaluated at an operational frame.
+
+    Args:
+        spec: the arm; its nominal MJCF (no plant effects) is what Pinocchio loads.
+        frame: the operational frame, a site of the MJCF (``tool_tip``, ``flange``, ...).
+        model_file: load this MJCF instead of generating one from ``spec``.
+    """
+
+    def __init__(self, spec: ArmSpec, frame: str = TOOL_TIP_SITE, model_file: Path | None = None) -> None:
+        path = Path(model_file) if model_file is not None else write_model_file(spec)
+        if not path.is_file():
+            raise ModelFileError(f"model_file {str(path)!r} does not exist")
+        self.spec = spec
+        self.model = pin.buildModelFromMJCF(str(path))
+        self.data = self.model.createData()
+        self.nv = self.model.nv
+        self.frame_ids: dict[str, int] = {f.name: i for i, f in enumerate(self.model.frames)}
+        self.frame = frame
+        self.frame_id = self.frame_id_of(frame)
+        self._zero = np.zeros(self.nv)
+        self._jac = np.zeros((6, self.nv))
+
+    def frame_id_of(self, name: str) -> int:
+        """Pinocchio frame index of a site or body; raises naming the frame if unknown."""
+        if name not in self.frame_ids:
+            known = sorted(n for n in self.frame_ids if n != "universe")
+            raise InputError(f"frame {name!r} is not in the model; known frames: {known}")
+        return self.frame_ids[name]
+
+    def check_state(self, q: np.ndarray, qd: np.ndarray) -> None:
+        for name, value in (("q", q), ("qd", qd)):
+            if value.shape != (self.nv,):
+                raise InputError(f"{name} must have shape ({self.nv},), got {value.shape}")
+            if not np.all(np.isfinite(value)):
+                raise InputError(f"{name} must be finite, got {value}")
+
+    def update(self, q: np.ndarray, qd: np.ndarray, check: bool = True) -> ModelState:
+        """All model quantities at (q, qd) for the operational frame (one pass of Pinocchio)."""
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        if check:
+            self.check_state(q, qd)
+        model, data, fid = self.model, self.data, self.frame_id
+        # Kinematics with qddot = 0 gives the drift acceleration Jdot qdot of the frame.
+        pin.forwardKinematics(model, data, q, qd, self._zero)
+        pin.updateFramePlacement(model, data, fid)
+        acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
+        vel = pin.getFrameVelocity(model, data, fid, _LWA)
+        pin.computeJointJacobians(model, data, q)
+        jac = pin.getFrameJacobian(model, data, fid, _LWA)
+        mass = pin.crba(model, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills only the upper triangle
+        nle = pin.nonLinearEffects(model, data, q, qd)
+        grav = pin.computeGeneralizedGravity(model, data, q)
+        placement = data.oMf[fid]
+        return ModelState(
+            q=q,
+            qd=qd,
+            position=placement.translation.copy(),
+            rotation=placement.rotation.copy(),
+            twist=np.concatenate([vel.linear, vel.angular]),
+            jacobian=jac,
+            jdot_qdot=np.concatenate([acc.linear, acc.angular]),
+            mass_matrix=mass,
+            mass_matrix_inv=np.linalg.inv(mass),
+            coriolis=nle - grav,
+            gravity=grav.copy(),
+        )
+
+    def frame_pose(self, q: np.ndarray, frame: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Position (3,) and rotation (3, 3) of a frame at q (thesis eq. 3.8)."""
+        fid = self.frame_id if frame is None else self.frame_id_of(frame)
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        placement = self.data.oMf[fid]
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def point_jacobian(self, q: np.ndarray, frame: str, offset: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and translational Jacobian (3, n) of a point on a frame.
+
+        ``offset`` is the point in the frame's own coordinates. These are the Jacobians of the
+        points subjected to the potential (PSPs, eq. 4.5). Call after :meth:`update` at the same q
+        (joint Jacobians are reused).
+        """
+        fid = self.frame_id_of(frame)
+        pin.updateFramePlacement(self.model, self.data, fid)
+        placement = self.data.oMf[fid]
+        jac = pin.getFrameJacobian(self.model, self.data, fid, _LWA)
+        if offset is None:
+            return placement.translation.copy(), jac[:3].copy()
+        r_world = placement.rotation @ np.asarray(offset, dtype=float)
+        # v_point = v_frame + omega x r  =>  J_point = J_v - [r]_x J_w
+        jv = jac[:3] - pin.skew(r_world) @ jac[3:]
+        return placement.translation + r_world, jv
