@@ -172,7 +172,7 @@ class ArmSpec:
         """The JS-10-shaped arm of the thesis; ``d1`` is the base height (m, default 0.49).
 
         Joint ranges (deg, thesis zero; no public source gives the JS-10's): q1 +-170,
-        q2 [-200, 30], q3 [-80, 170], q4 +-190, q5 +-125, q6 +-360. They hold the circles, the
+        q2 [-190, 45], q3 [-45, 225], q4 +-190, q5 +-125, q6 +-360. They hold the circles, the
         near-singular target (q3 about 80 deg) and the contact poses, which a test checks.
         """
         if not (math.isfinite(d1) and 0.2 <= d1 <= 1.0):
@@ -186,7 +186,7 @@ class ArmSpec:
             DHRow(math.pi / 2, 0.0, 0.125),
         )
         ranges = tuple(
-            _deg(r) for r in ((-170, 170), (-200, 30), (-80, 170), (-190, 190), (-125, 125), (-360, 360))
+            _deg(r) for r in ((-170, 170), (-190, 45), (-45, 225), (-190, 190), (-125, 125), (-360, 360))
         )
         return cls("js10", dh, joint_range=ranges, tool=tool if tool is not None else ToolSpec())
 

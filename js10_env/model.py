@@ -73,7 +73,7 @@ class AnalyticModel:
         self.frame = frame
         self.frame_id = self.frame_id_of(frame)
         self._zero = np.zeros(self.nv)
-        self._jac = np.zeros((6, self.nv))
+        self._lower = np.tril(np.ones((self.nv, self.nv), dtype=bool), -1)
 
     def frame_id_of(self, name: str) -> int:
         """Pinocchio frame index of a site or body; raises naming the frame if unknown."""
@@ -100,26 +100,28 @@ class AnalyticModel:
         pin.forwardKinematics(model, data, q, qd, self._zero)
         pin.updateFramePlacement(model, data, fid)
         acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
-        vel = pin.getFrameVelocity(model, data, fid, _LWA)
-        pin.computeJointJacobians(model, data, q)
+        jdot_qdot = np.concatenate((acc.linear, acc.angular))
+        # One pass: mass matrix (upper triangle), nonlinear effects, joint Jacobians, gravity.
+        pin.computeAllTerms(model, data, q, qd)
         jac = pin.getFrameJacobian(model, data, fid, _LWA)
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T  # crba fills only the upper triangle
-        nle = pin.nonLinearEffects(model, data, q, qd)
-        grav = pin.computeGeneralizedGravity(model, data, q)
+        mass = data.M.copy()
+        np.copyto(mass, mass.T, where=self._lower)  # crba fills only the upper triangle
+        mass_inv = pin.computeMinverse(model, data, q).copy()
+        np.copyto(mass_inv, mass_inv.T, where=self._lower)
         placement = data.oMf[fid]
+        grav = data.g.copy()
         return ModelState(
             q=q,
             qd=qd,
             position=placement.translation.copy(),
             rotation=placement.rotation.copy(),
-            twist=np.concatenate([vel.linear, vel.angular]),
+            twist=jac @ qd,
             jacobian=jac,
-            jdot_qdot=np.concatenate([acc.linear, acc.angular]),
+            jdot_qdot=jdot_qdot,
             mass_matrix=mass,
-            mass_matrix_inv=np.linalg.inv(mass),
-            coriolis=nle - grav,
-            gravity=grav.copy(),
+            mass_matrix_inv=mass_inv,
+            coriolis=data.nle - grav,
+            gravity=grav,
         )
 
     def frame_pose(self, q: np.ndarray, frame: str | None = None) -> tuple[np.ndarray, np.ndarray]:

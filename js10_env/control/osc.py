@@ -52,6 +52,13 @@ def task_inertia(
     lambda_inv = jacobian @ mass_matrix_inv @ jacobian.T
     if method == "plain":
         return np.linalg.inv(lambda_inv), lambda_inv
+    try:
+        lam = np.linalg.inv(lambda_inv)
+        # trace(Lambda) >= 1/sigma_min: below 1/floor every eigenvalue of Lambda^-1 is >= floor.
+        if 0.0 < lam.trace() < 1.0 / floor:
+            return lam, lambda_inv
+    except np.linalg.LinAlgError:
+        pass
     sigma, vecs = np.linalg.eigh(lambda_inv)
     if sigma[0] >= floor:
         inv_sigma = 1.0 / sigma
@@ -301,14 +308,15 @@ class OSCConfig:
     """k of the escape potential eq. 4.4 (0 disables it)."""
     singularity_threshold: float = 0.2
     """S_0 of eq. 4.4: the potential acts where |cos q3| or |sin q5| is below it."""
-    force_kp: float = 1.0
+    force_kp: float = 0.3
     """Proportional force gain on the force error (dimensionless), eq. 4.16."""
     force_ki: float = 10.0
     """Integral force gain (1/s), active only while in contact, with anti-windup."""
-    force_kv: float = 20.0
+    force_kv: float = 0.0
     """Velocity damping on force-controlled axes (1/s), times Lambda."""
-    force_integral_limit: float = 20.0
-    """Anti-windup bound on the integrated force error (N)."""
+    force_integral_limit: float = 5.0
+    """Anti-windup: the integrator runs only while the force error is below this (N), and is
+    clamped to it."""
     contact_threshold: float = 1.0
     """Measured normal force (N) above which the tool is taken to be in contact."""
 
@@ -394,7 +402,8 @@ class OperationalSpaceController:
         zeta = _per_axis("damping_ratio", c.damping_ratio, 0.0, 10.0)
         self.kv = 2.0 * zeta * np.sqrt(self.kp)
         self.force_integral = np.zeros(6)
-        self._rows = np.eye(6)[self.axes]
+        self._position_only = tuple(c.task_axes) == POSITION_AXES
+        self._all_axes = tuple(c.task_axes) == ALL_AXES
 
     def reset(self) -> None:
         """Clear the force integrator (call at episode start)."""
@@ -446,19 +455,28 @@ class OperationalSpaceController:
             dt: control period (s), for the force integrator.
         """
         c = self.config
-        err, jac_full, jdqd_full = self.task_error(state, target)
-        vel_err = state.twist - target.velocity
-        if c.orientation_error == "euler_zxz":
-            vel_err = jac_full @ state.qd - target.velocity
-        f_star_full = motion_command(err, vel_err, target.acceleration, self.kp, self.kv)
+        if self._position_only:
+            err = state.position - target.position
+            vel_err = state.twist[:3] - target.velocity[:3]
+            jac_full, jdqd_full = state.jacobian[:3], state.jdot_qdot[:3]
+            f_star_full = target.acceleration[:3] - self.kv[:3] * vel_err - self.kp[:3] * err
+        else:
+            err, jac_full, jdqd_full = self.task_error(state, target)
+            if c.orientation_error == "euler_zxz":
+                vel_err = jac_full @ state.qd - target.velocity
+            else:
+                vel_err = state.twist - target.velocity
+            f_star_full = motion_command(err, vel_err, target.acceleration, self.kp, self.kv)
         if extra_f_star is not None:
-            f_star_full = f_star_full + extra_f_star
+            f_star_full = f_star_full + extra_f_star[: f_star_full.shape[0]]
         axes = self.axes
-        jac = jac_full[axes]
+        if self._position_only or self._all_axes:
+            jac, f_star, jdqd = jac_full, f_star_full, jdqd_full
+        else:
+            jac, f_star, jdqd = jac_full[axes], f_star_full[axes], jdqd_full[axes]
         lam, _ = task_inertia(jac, state.mass_matrix_inv, c.inertia_inverse, c.inverse_floor)
-        f_star = f_star_full[axes]
         # Unified motion and force (eq. 4.15-4.16): Omega selects motion, Omega-bar force.
-        active_force = np.zeros(len(axes))
+        active_force = None
         if force is not None:
             if measured_wrench is None:
                 raise InputError("measured_wrench is required with a force target")
@@ -467,7 +485,8 @@ class OperationalSpaceController:
             f_star = omega @ f_star
             f_err = (np.asarray(force.wrench) - measured_wrench)[axes]
             in_contact = float(np.linalg.norm(omega_bar @ measured_wrench[axes])) > c.contact_threshold
-            if in_contact:
+            if in_contact and float(np.abs(omega_bar @ f_err).max()) < c.force_integral_limit:
+                # Conditional integration: not during the impact transient (no windup).
                 self.force_integral[axes] = np.clip(
                     self.force_integral[axes] + c.force_ki * f_err * dt, -c.force_integral_limit, c.force_integral_limit
                 )
@@ -477,21 +496,29 @@ class OperationalSpaceController:
                 damping = damping + omega_bar @ extra_f_star[axes]
             active_force = f_servo + lam @ damping
         # Decoupling (eq. 3.44); bias terms through the task or the whole joint space.
-        f_task = lam @ (f_star - (jdqd_full[axes] if c.compensate_coriolis else 0.0)) + active_force
+        f_task = lam @ (f_star - jdqd if c.compensate_coriolis else f_star)
+        if force is not None:
+            f_task = f_task + active_force
         torque = jac.T @ f_task
         bias = state.coriolis + state.gravity if c.compensate_coriolis else state.gravity
         need_projector = len(axes) < state.qd.shape[0] or null_torque is not None
         gamma0 = np.zeros(state.qd.shape[0])
         if need_projector:
-            jbar = state.mass_matrix_inv @ jac.T @ lam
-            n_t = null_space_projector(jac, jbar)
             gamma0 = singularity_escape_torque(
                 state.q, state.qd, state.mass_matrix, c.singularity_gain, c.singularity_threshold, c.null_space_dissipation
             )
             if null_torque is not None:
                 gamma0 = gamma0 + null_torque
+            # N^T Gamma_0 = Gamma_0 - J^T Jbar^T Gamma_0 with Jbar^T = Lambda J A^-1 (eq. 3.41).
+            ainv = state.mass_matrix_inv
+            torque = torque + gamma0 - jac.T @ (lam @ (jac @ (ainv @ gamma0)))
             # N^T bias + J^T Jbar^T bias = bias: full compensation, or the task part only.
-            torque = torque + n_t @ gamma0 + (bias if c.compensate_null_space_bias else jac.T @ (jbar.T @ bias))
+            if c.compensate_null_space_bias:
+                torque = torque + bias
+            else:
+                torque = torque + jac.T @ (lam @ (jac @ (ainv @ bias)))
         else:
             torque = torque + bias
+        if self._position_only:
+            err = np.concatenate((err, np.zeros(3)))
         return ControlOutput(torque, f_star, f_task, gamma0, lam, err)

@@ -1,0 +1,467 @@
+"""The four tasks (thesis chapter 5): reference, scene, metrics and reward terms of each.
+
+A task never steps physics; :class:`js10_env.env.JS10Env` calls :meth:`Task.physics_update`
+once per physics step (so impact peaks are taken at 1 kHz) and :meth:`Task.reward_terms` once
+per policy step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from js10_env.arm import FLANGE_SITE, TOOL_TIP_SITE
+from js10_env.control.osc import SphereObstacle
+from js10_env.errors import ConfigError
+
+R_TOOL_DOWN = np.diag([-1.0, 1.0, -1.0])
+"""Tool pointing straight down (q5 = +90 deg family), the polishing orientation."""
+
+
+def _smooth_phase(t: float, ramp: float) -> tuple[float, float, float]:
+    """Phase s(t) with ds/dt ramping smoothly 0 -> 1 over ``ramp`` s (C2): returns s, ds, dds."""
+    if ramp <= 0 or t >= ramp:
+        return t - ramp / 2.0 if ramp > 0 else t, 1.0, 0.0
+    if t <= 0:
+        return 0.0, 0.0, 0.0
+    x = t / ramp
+    # ds/dt = 3x^2 - 2x^3 (smoothstep); s = ramp (x^3 - x^4/2)
+    return ramp * (x**3 - 0.5 * x**4), 3 * x * x - 2 * x**3, (6 * x - 6 * x * x) / ramp
+
+
+@dataclass
+class Circle:
+    """A horizontal circle X_d(t) with a smooth start (thesis 5.1, 5.3)."""
+
+    center: np.ndarray
+    radius: float
+    period: float
+    start_angle: float = 0.0
+    ramp: float = 0.5
+    t0: float = 0.0
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s, ds, dds = _smooth_phase(t - self.t0, self.ramp)
+        w = 2 * math.pi / self.period
+        a = self.start_angle + w * s
+        c, sn = math.cos(a), math.sin(a)
+        r = self.radius
+        pos = self.center + np.array([r * c, r * sn, 0.0])
+        vel = np.array([-r * sn * w * ds, r * c * w * ds, 0.0])
+        acc = np.array(
+            [-r * c * (w * ds) ** 2 - r * sn * w * dds, -r * sn * (w * ds) ** 2 + r * c * w * dds, 0.0]
+        )
+        return pos, vel, acc
+
+
+class Task:
+    """Base class: what every task defines. Subclasses set the class attributes."""
+
+    name: str = ""
+    frame: str = TOOL_TIP_SITE
+    task_axes: tuple[int, ...] = (0, 1, 2)
+    motion_axes: tuple[int, ...] = (0, 1, 2)
+    """Axes the policy offsets and stiffens (task axes minus force-controlled ones)."""
+    duration: float = 5.0
+    thesis_figure: str = ""
+
+    def __init__(self, thesis_setting: bool = False) -> None:
+        self.thesis_setting = thesis_setting
+        self.rotation = np.eye(3)
+        self.q_seed = np.zeros(6)
+
+    # --- scene and episode
+    def scene_xml(self) -> str:
+        return ""
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Draw this episode's setting (or the thesis's exact one)."""
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def start_position(self) -> np.ndarray:
+        return self.reference(0.0)[0]
+
+    # --- per-step bookkeeping
+    def reset_metrics(self) -> None:
+        self.sq_pos_err = 0.0
+        self.max_pos_err = 0.0
+        self.sq_ori_err = 0.0
+        self.effort = 0.0
+        self.n_steps = 0
+
+    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
+        self.sq_pos_err += pos_err * pos_err
+        self.max_pos_err = max(self.max_pos_err, pos_err)
+        self.sq_ori_err += ori_err * ori_err
+        self.effort += torque_norm_sq
+        self.n_steps += 1
+
+    def task_distance(self, env: object) -> float:
+        return 0.0
+
+    def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
+        return {
+            "tracking": -min(pos_err / 0.01, 10.0) * 0.1,
+            "effort": -1e-3 * effort,
+        }
+
+    def is_success(self, env: object) -> bool:
+        return False
+
+    def metrics(self, env: object) -> dict[str, float]:
+        n = max(self.n_steps, 1)
+        return {
+            "position_rmse_mm": 1e3 * math.sqrt(self.sq_pos_err / n),
+            "position_max_error_mm": 1e3 * self.max_pos_err,
+            "torque_effort": self.effort / n,
+        }
+
+
+class FreeMotionTask(Task):
+    """Thesis 5.1: the tool tracks a horizontal circle; 3 position axes (r = 0.2 m, Fig. 5.1-5.5)
+    or 6 axes with the orientation held parallel to the base frame (r = 0.3 m, Fig. 5.6-5.7)."""
+
+    name = "FreeMotion"
+    duration = 5.0
+    thesis_figure = "Fig. 5.1-5.7"
+
+    def __init__(self, thesis_setting: bool = False, task_dof: int = 3) -> None:
+        super().__init__(thesis_setting)
+        if task_dof not in (3, 6):
+            raise ConfigError(f"task_dof must be 3 or 6, got {task_dof!r}")
+        self.task_dof = task_dof
+        if task_dof == 3:
+            self.task_axes = self.motion_axes = (0, 1, 2)
+            self.nominal = Circle(np.array([0.85, 0.0, 0.9]), 0.2, 4.0)
+            self.q_seed = np.radians([0.0, -30.0, 30.0, 0.0, -60.0, 0.0])
+        else:
+            self.task_axes = self.motion_axes = (0, 1, 2, 3, 4, 5)
+            self.nominal = Circle(np.array([0.8, 0.0, 1.3]), 0.3, 4.0)
+            self.q_seed = np.radians([0.0, -40.0, 80.0, 0.0, -40.0, 0.0])
+        self.circle = self.nominal
+
+    def reset(self, rng: np.random.Generator) -> None:
+        n = self.nominal
+        if self.thesis_setting:
+            self.circle = Circle(n.center.copy(), n.radius, n.period)
+            return
+        self.circle = Circle(
+            n.center + rng.uniform(-0.03, 0.03, 3),
+            n.radius * rng.uniform(0.9, 1.1),
+            n.period * rng.uniform(0.85, 1.15),
+            start_angle=float(rng.uniform(-0.3, 0.3)),
+        )
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.circle.at(t)
+
+    def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
+        terms = super().reward_terms(env, pos_err, ori_err, effort)
+        if self.task_dof == 6:
+            terms["orientation"] = -min(ori_err / 0.02, 10.0) * 0.05
+        return terms
+
+    def is_success(self, env: object) -> bool:
+        return self.n_steps > 0 and math.sqrt(self.sq_pos_err / self.n_steps) < 0.005
+
+    def metrics(self, env: object) -> dict[str, float]:
+        out = super().metrics(env)
+        if self.task_dof == 6:
+            out["orientation_rmse_deg"] = math.degrees(math.sqrt(self.sq_ori_err / max(self.n_steps, 1)))
+        return out
+
+
+class SingularApproachTask(Task):
+    """Thesis 5.2 (Fig. 5.8-5.14): a step command to the near-singular flange target
+    (0.125, 0, 1.86) m, 10 deg from the elbow lock with d1 = 0.49; 3 position axes, so the
+    three wrist DOF are redundant and only the null-space law (eq. 4.3) governs them."""
+
+    name = "SingularApproach"
+    frame = FLANGE_SITE
+    duration = 3.0
+    thesis_figure = "Fig. 5.8-5.14"
+    settle_tolerance = 0.005
+
+    def __init__(self, thesis_setting: bool = False) -> None:
+        super().__init__(thesis_setting)
+        self.nominal_target = np.array([0.125, 0.0, 1.86])
+        self.nominal_start = np.array([0.55, 0.0, 1.35])
+        self.q_seed = np.radians([0.0, -60.0, 100.0, 0.0, -30.0, 0.0])
+        self.target = self.nominal_target.copy()
+        self.start = self.nominal_start.copy()
+
+    def reset(self, rng: np.random.Generator) -> None:
+        if self.thesis_setting:
+            self.target, self.start = self.nominal_target.copy(), self.nominal_start.copy()
+            return
+        self.target = self.nominal_target + np.array([rng.uniform(-0.02, 0.02), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.0)])
+        self.start = self.nominal_start + rng.uniform(-0.05, 0.05, 3)
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        zero = np.zeros(3)
+        return (self.start.copy() if t < 0 else self.target), zero, zero
+
+    def start_position(self) -> np.ndarray:
+        return self.start
+
+    def reset_metrics(self) -> None:
+        super().reset_metrics()
+        self.settle_time = math.inf
+        self.peak_torque = 0.0
+        self.min_sigma = math.inf
+        self.after_settle_sq_speed = 0.0
+        self.after_settle_n = 0
+        self.final_error = math.inf
+        self.start_q = None
+
+    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
+        super().physics_update(env, pos_err, ori_err, torque_norm_sq)
+        t = env.time  # type: ignore[attr-defined]
+        self.final_error = pos_err
+        if pos_err > self.settle_tolerance:
+            self.settle_time = math.inf
+        elif math.isinf(self.settle_time):
+            self.settle_time = t
+        self.peak_torque = max(self.peak_torque, float(np.max(np.abs(env.last_torque))))  # type: ignore[attr-defined]
+        if not math.isinf(self.settle_time):
+            speed = float(np.linalg.norm(env.state.twist[:3]))  # type: ignore[attr-defined]
+            self.after_settle_sq_speed += speed * speed
+            self.after_settle_n += 1
+
+    def policy_update(self, env: object) -> None:
+        sigma = np.linalg.svd(env.state.jacobian[:3], compute_uv=False)  # type: ignore[attr-defined]
+        self.min_sigma = min(self.min_sigma, float(sigma[-1]))
+
+    def task_distance(self, env: object) -> float:
+        return float(np.linalg.norm(env.state.position - self.target))  # type: ignore[attr-defined]
+
+    def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
+        speed = float(np.linalg.norm(env.state.twist[:3]))  # type: ignore[attr-defined]
+        near = pos_err < 0.02
+        return {
+            "tracking": -min(pos_err / 0.05, 10.0) * 0.1,
+            "settled_motion": -(min(speed / 0.05, 10.0) * 0.05 if near else 0.0),
+            "effort": -1e-3 * effort,
+        }
+
+    def is_success(self, env: object) -> bool:
+        return not math.isinf(self.settle_time)
+
+    def metrics(self, env: object) -> dict[str, float]:
+        settled = not math.isinf(self.settle_time)
+        q = env.plant.data.qpos  # type: ignore[attr-defined]
+        drift = float(np.max(np.abs(q[3:] - env.q_start[3:])))  # type: ignore[attr-defined]
+        return {
+            "final_error_mm": 1e3 * self.final_error,
+            "settled": float(settled),
+            "settling_time_s": self.settle_time if settled else self.duration,
+            "residual_speed_mm_s": 1e3 * math.sqrt(self.after_settle_sq_speed / self.after_settle_n) if self.after_settle_n else math.nan,
+            "peak_torque_Nm": self.peak_torque,
+            "min_singular_value": self.min_sigma,
+            "wrist_drift_deg": math.degrees(drift),
+        }
+
+
+class ObstacleCirclingTask(Task):
+    """Thesis 5.3 (Fig. 5.15-5.16): the tool circles (3 position axes) beside a sphere placed
+    where the forearm would sweep through it; only the redundancy can keep the links clear."""
+
+    name = "ObstacleCircling"
+    duration = 5.0
+    thesis_figure = "Fig. 5.15-5.16"
+
+    def __init__(self, thesis_setting: bool = False) -> None:
+        super().__init__(thesis_setting)
+        self.nominal = Circle(np.array([0.85, 0.0, 0.9]), 0.2, 4.0)
+        self.nominal_obstacle = SphereObstacle((0.55, -0.28, 1.05), 0.1)
+        self.q_seed = np.radians([0.0, -30.0, 30.0, 0.0, -60.0, 0.0])
+        self.circle = self.nominal
+        self.obstacle = self.nominal_obstacle
+
+    def scene_xml(self) -> str:
+        r = self.nominal_obstacle.radius
+        return (
+            '<body name="obstacle" mocap="true" pos="0.55 -0.28 1.05">'
+            f'<geom name="obstacle" type="sphere" size="{r}" rgba="0.8 0.1 0.1 0.6" contype="0" conaffinity="1"/></body>'
+        )
+
+    def reset(self, rng: np.random.Generator) -> None:
+        n = self.nominal
+        if self.thesis_setting:
+            self.circle, self.obstacle = Circle(n.center.copy(), n.radius, n.period), self.nominal_obstacle
+            return
+        self.circle = Circle(n.center + rng.uniform(-0.02, 0.02, 3), n.radius * rng.uniform(0.95, 1.05), n.period * rng.uniform(0.9, 1.1))
+        c = np.array(self.nominal_obstacle.center) + rng.uniform(-0.02, 0.02, 3)
+        self.obstacle = SphereObstacle(tuple(c), self.nominal_obstacle.radius)
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.circle.at(t)
+
+    def reset_metrics(self) -> None:
+        super().reset_metrics()
+        self.min_clearance = math.inf
+        self.collisions = 0
+        self._in_collision = False
+
+    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
+        super().physics_update(env, pos_err, ori_err, torque_norm_sq)
+        touching = env.obstacle_contact()  # type: ignore[attr-defined]
+        if touching and not self._in_collision:
+            self.collisions += 1
+        self._in_collision = touching
+
+    def policy_update(self, env: object) -> None:
+        self.min_clearance = min(self.min_clearance, env.obstacle_clearance())  # type: ignore[attr-defined]
+
+    def task_distance(self, env: object) -> float:
+        return env.obstacle_clearance()  # type: ignore[attr-defined]
+
+    def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
+        terms = super().reward_terms(env, pos_err, ori_err, effort)
+        clearance = env.last_clearance  # type: ignore[attr-defined]
+        terms["clearance"] = -1.0 if clearance < 0.03 else 0.0
+        return terms
+
+    def is_success(self, env: object) -> bool:
+        return self.collisions == 0 and self.n_steps > 0 and math.sqrt(self.sq_pos_err / self.n_steps) < 0.01
+
+    def metrics(self, env: object) -> dict[str, float]:
+        out = super().metrics(env)
+        out["min_clearance_mm"] = 1e3 * self.min_clearance
+        out["collision_count"] = float(self.collisions)
+        return out
+
+
+class PolishingTask(Task):
+    """Thesis 5.4-5.5 (Fig. 5.17-5.23): approach a rigid workpiece from 0.3 m under a -5 N
+    normal-force command, make contact, hold -5 N along the normal (Omega-bar) while the tool
+    tracks a circle on the surface with its orientation held (Omega)."""
+
+    name = "Polishing"
+    task_axes = (0, 1, 2, 3, 4, 5)
+    motion_axes = (0, 1, 3, 4, 5)
+    duration = 6.0
+    thesis_figure = "Fig. 5.17-5.23"
+    impact_window = 0.2
+    contact_force_threshold = 0.5
+
+    def __init__(self, thesis_setting: bool = False, force_setpoint: float = -5.0, approach_height: float = 0.3) -> None:
+        super().__init__(thesis_setting)
+        if not (math.isfinite(force_setpoint) and -50.0 <= force_setpoint < 0.0):
+            raise ConfigError(f"force_setpoint must be in [-50, 0) N (pressing down), got {force_setpoint!r}")
+        if not (0.02 <= approach_height <= 0.5):
+            raise ConfigError(f"approach_height must be in [0.02, 0.5] m, got {approach_height!r}")
+        self.rotation = R_TOOL_DOWN
+        self.force_setpoint = force_setpoint
+        self.approach_height = approach_height
+        self.nominal_surface = 0.5
+        self.nominal_center = np.array([0.85, 0.0])
+        self.q_seed = np.radians([0.0, -20.0, 110.0, 0.0, 80.0, 0.0])
+        self.surface_z = self.nominal_surface
+        self.center = self.nominal_center.copy()
+        self.path = Circle(np.array([0.85, 0.0, 0.5]), 0.08, 4.0, t0=1.5, ramp=0.5)
+
+    def scene_xml(self) -> str:
+        # Top face at z = surface height; mocap so that the height can change per episode.
+        return (
+            '<body name="workpiece" mocap="true" pos="0.85 0 0.45">'
+            '<geom name="workpiece" type="box" size="0.25 0.25 0.05" rgba="0.55 0.5 0.45 1" '
+            'contype="0" conaffinity="1" friction="0.3 0.005 0.0001" solref="0.002 1" solimp="0.95 0.99 0.001 0.5 2"/>'
+            "</body>"
+        )
+
+    def reset(self, rng: np.random.Generator) -> None:
+        if self.thesis_setting:
+            self.surface_z, self.center = self.nominal_surface, self.nominal_center.copy()
+        else:
+            self.surface_z = self.nominal_surface + float(rng.uniform(-0.03, 0.03))
+            self.center = self.nominal_center + rng.uniform(-0.03, 0.03, 2)
+        self.path = Circle(np.array([self.center[0], self.center[1], self.surface_z]), 0.08, 4.0, start_angle=0.0, t0=1.5, ramp=0.5)
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        pos, vel, acc = self.path.at(t)
+        # Before the path starts it holds its first point; the radius offset keeps it continuous.
+        return pos, vel, acc
+
+    def start_position(self) -> np.ndarray:
+        p = self.path.at(0.0)[0].copy()
+        p[2] = self.surface_z + self.approach_height
+        return p
+
+    def reset_metrics(self) -> None:
+        super().reset_metrics()
+        self.first_contact = math.inf
+        self.impact_peak = 0.0
+        self.sq_force_err = 0.0
+        self.n_force = 0
+        self.n_lost = 0
+        self.sq_path_err = 0.0
+        self.n_path = 0
+        self.peak_force = 0.0
+
+    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
+        self.effort += torque_norm_sq
+        self.sq_ori_err += ori_err * ori_err
+        self.n_steps += 1
+        t = env.time  # type: ignore[attr-defined]
+        fn = env.normal_force  # type: ignore[attr-defined]
+        self.peak_force = max(self.peak_force, fn)
+        if fn > self.contact_force_threshold and math.isinf(self.first_contact):
+            self.first_contact = t
+        if math.isinf(self.first_contact):
+            return
+        if t - self.first_contact <= self.impact_window:
+            self.impact_peak = max(self.impact_peak, fn)
+        else:
+            err = fn - abs(self.force_setpoint)
+            self.sq_force_err += err * err
+            self.n_force += 1
+            self.n_lost += fn <= self.contact_force_threshold * 0.0 + 1e-9
+        if t >= self.path.t0:
+            self.sq_path_err += pos_err * pos_err
+            self.n_path += 1
+
+    def task_distance(self, env: object) -> float:
+        return float(env.state.position[2] - self.surface_z)  # type: ignore[attr-defined]
+
+    def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
+        in_contact = not math.isinf(self.first_contact)
+        fn = env.step_force_mean  # type: ignore[attr-defined]
+        peak = env.step_force_peak  # type: ignore[attr-defined]
+        return {
+            "path": -min(pos_err / 0.01, 10.0) * 0.1 if env.time >= self.path.t0 else 0.0,  # type: ignore[attr-defined]
+            "orientation": -min(ori_err / 0.02, 10.0) * 0.05,
+            "force": -min(abs(fn - abs(self.force_setpoint)) / 5.0, 4.0) * 0.25 if in_contact else 0.0,
+            "impact": -min(max(peak - 3.0 * abs(self.force_setpoint), 0.0) / 50.0, 5.0),
+            "approach_time": 0.0 if in_contact else -0.1,
+            "effort": -1e-3 * effort,
+        }
+
+    def is_success(self, env: object) -> bool:
+        return self.n_force > 0 and math.sqrt(self.sq_force_err / self.n_force) < 0.5
+
+    def metrics(self, env: object) -> dict[str, float]:
+        contact = not math.isinf(self.first_contact)
+        n_f = max(self.n_force, 1)
+        return {
+            "impact_peak_N": self.impact_peak,
+            "peak_force_N": self.peak_force,
+            "force_rmse_N": math.sqrt(self.sq_force_err / n_f) if self.n_force else math.nan,
+            "path_rmse_mm": 1e3 * math.sqrt(self.sq_path_err / self.n_path) if self.n_path else math.nan,
+            "time_to_contact_s": self.first_contact if contact else math.nan,
+            "contact_lost_fraction": self.n_lost / n_f if self.n_force else math.nan,
+            "orientation_rmse_deg": math.degrees(math.sqrt(self.sq_ori_err / max(self.n_steps, 1))),
+            "torque_effort": self.effort / max(self.n_steps, 1),
+        }
+
+
+TASKS: dict[str, type[Task]] = {
+    "FreeMotion": FreeMotionTask,
+    "SingularApproach": SingularApproachTask,
+    "ObstacleCircling": ObstacleCirclingTask,
+    "Polishing": PolishingTask,
+}

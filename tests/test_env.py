@@ -1,0 +1,149 @@
+"""The Gymnasium environments: API conformance, determinism, reward terms, bad actions."""
+
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import js10_env
+from js10_env.env import OBS_SIZE, JS10Env
+from js10_env.errors import ConfigError
+
+CASES = [("JS10/FreeMotion-v0", {}), ("JS10/FreeMotion-v0", {"task_dof": 6}), ("JS10/SingularApproach-v0", {}),
+         ("JS10/ObstacleCircling-v0", {}), ("JS10/Polishing-v0", {})]
+
+
+def test_ids_are_registered() -> None:
+    assert set(js10_env.ENV_IDS) == {f"JS10/{n}-v0" for n in ("FreeMotion", "SingularApproach", "ObstacleCircling", "Polishing")}
+    for env_id in js10_env.ENV_IDS:
+        env = gym.make(env_id)
+        assert env.spec.max_episode_steps == env.unwrapped.max_steps
+        env.close()
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), CASES)
+def test_gymnasium_and_sb3_check_env(env_id: str, kwargs: dict) -> None:
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id, **kwargs)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+    assert env.observation_space.shape == (OBS_SIZE,)
+    env.close()
+
+
+def _rollout(env_id: str, seed: int, steps: int, **kwargs: object) -> tuple[list, list, dict]:
+    env = gym.make(env_id, **kwargs)
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    observations, rewards, info = [obs], [], {}
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        observations.append(obs)
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    env.close()
+    return observations, rewards, info
+
+
+@pytest.mark.parametrize("env_id", ["JS10/FreeMotion-v0", "JS10/Polishing-v0"])
+def test_same_seed_same_episode_to_the_bit(env_id: str) -> None:
+    o1, r1, i1 = _rollout(env_id, 7, 400)
+    o2, r2, i2 = _rollout(env_id, 7, 400)
+    assert all(np.array_equal(a, b) for a, b in zip(o1, o2, strict=True))
+    assert r1 == r2
+    assert i1["episode_metrics"] == pytest.approx(i2["episode_metrics"], nan_ok=True)
+    o3, _, _ = _rollout(env_id, 8, 5)
+    assert not np.array_equal(o1[1], o3[1])
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), CASES)
+def test_reward_is_the_sum_of_its_terms_and_metrics_come_at_the_end(env_id: str, kwargs: dict) -> None:
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    while True:
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        terms = [v for k, v in info.items() if k.startswith("reward_")]
+        assert reward == pytest.approx(sum(terms), abs=1e-12)
+        assert isinstance(info["is_success"], bool)
+        if terminated or truncated:
+            break
+    assert "episode_metrics" in info
+    if terminated:
+        assert info["termination"]
+    env.close()
+
+
+def test_nan_action_raises_and_out_of_range_is_clipped() -> None:
+    env = JS10Env(task="FreeMotion")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.full(env.action_space.shape, np.nan))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3))
+    env.reset(seed=1)
+    clipped, *_ = env.step(np.full(env.action_space.shape, 1.0))
+    env.reset(seed=1)
+    beyond, *_ = env.step(np.full(env.action_space.shape, 5.0))
+    assert np.array_equal(clipped, beyond)
+
+
+def test_bad_options_raise_naming_the_argument() -> None:
+    with pytest.raises(ConfigError, match="task must be one of"):
+        JS10Env(task="Juggling")
+    with pytest.raises(ConfigError, match="task_dof"):
+        JS10Env(task="FreeMotion", task_dof=4)
+    with pytest.raises(ConfigError, match="action_mode"):
+        JS10Env(action_mode="torque")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="stiffness_range"):
+        JS10Env(stiffness_range=(10.0, 1.0))
+    with pytest.raises(ConfigError, match="force_setpoint"):
+        JS10Env(task="Polishing").task.__class__(force_setpoint=5.0)
+
+
+def test_instability_ends_the_episode_with_a_reason_and_finite_observation() -> None:
+    env = JS10Env(task="FreeMotion")
+    obs, _ = env.reset(seed=0)
+    env.plant.data.qvel[:] = 1e6  # force a blow-up
+    obs, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert terminated and info["termination"] == "unstable_simulation"
+    assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+
+
+@pytest.mark.parametrize("env_id", list(js10_env.ENV_IDS))
+def test_random_actions_give_no_exception_or_nan(env_id: str) -> None:
+    steps = 20_000 if os.environ.get("JS10_LONG_TESTS") else 300
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(steps):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+        if terminated or truncated:
+            env.reset()
+    env.close()
+
+
+def test_rgb_array_rendering() -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    env = JS10Env(task="Polishing", render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    env.close()
+    assert frame is not None and frame.shape == (120, 160, 3) and frame.std() > 0
+
+
+@pytest.mark.parametrize("algo", ["PPO", "SAC"])
+def test_short_sb3_training_runs(algo: str) -> None:
+    import stable_baselines3 as sb3
+
+    env = gym.make("JS10/FreeMotion-v0")
+    kwargs = {"n_steps": 64, "batch_size": 32} if algo == "PPO" else {"learning_starts": 50, "batch_size": 32}
+    model = getattr(sb3, algo)("MlpPolicy", env, seed=0, device="cpu", **kwargs)
+    model.learn(total_timesteps=200)
+    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+    assert env.action_space.contains(action.astype(np.float32))
+    env.close()
