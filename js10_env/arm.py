@@ -13,6 +13,7 @@ Numbers and their sources: ``docs``-style notes beside each field and the README
 
 from __future__ import annotations
 
+import hashlib
 import math
 import tempfile
 from dataclasses import dataclass, field, replace
@@ -393,7 +394,8 @@ def write_model_file(spec: ArmSpec, directory: Path | None = None) -> Path:
     """
     directory = directory or Path(tempfile.gettempdir())
     text = build_mjcf(spec)
-    path = directory / f"js10_env_{spec.name}_{abs(hash(text)) & 0xFFFFFFFF:08x}.xml"
+    digest = hashlib.sha1(text.encode()).hexdigest()[:12]
+    path = directory / f"js10_env_{spec.name}_{digest}.xml"
     if not path.exists() or path.read_text() != text:
         path.write_text(text)
     return path
