@@ -75,26 +75,6 @@ class Plant:
         t = rot @ sd[self._torque_adr : self._torque_adr + 3]
         return np.concatenate([f, t])
 
-    def contact_force_on_tool(self, geom_ids: set[int]) -> np.ndarray:
-        """Total true contact force (world, 3,) that geoms in ``geom_ids`` exert on the arm."""
-        total = np.zeros(3)
-        buf = np.zeros(6)
-        d = self.data
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = int(con.geom1), int(con.geom2)
-            if g1 in geom_ids or g2 in geom_ids:
-                mujoco.mj_contactForce(self.model, d, i, buf)
-                frame = con.frame.reshape(3, 3)
-                f_world = frame.T @ buf[:3]  # force on geom2 from geom1... see sign below
-                # mj_contactForce gives the force geom1 exerts on geom2 in the contact frame
-                # whose first axis is the normal pointing from geom1 to geom2.
-                if g2 in geom_ids:
-                    total += f_world
-                else:
-                    total -= f_world
-        return total
-
     def step_ok(self) -> bool:
         """False if the state went non-finite or the solver warned of instability."""
         d = self.data

@@ -420,7 +420,7 @@ class PolishingTask(Task):
             err = fn - abs(self.force_setpoint)
             self.sq_force_err += err * err
             self.n_force += 1
-            self.n_lost += fn <= self.contact_force_threshold * 0.0 + 1e-9
+            self.n_lost += fn <= 0.0  # no normal force at all: contact lost
         if t >= self.path.t0:
             self.sq_path_err += pos_err * pos_err
             self.n_path += 1
