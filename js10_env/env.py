@@ -223,13 +223,11 @@ class JS10Env(gym.Env):
         self.plant.reset(q0)
         if self._mocap_workpiece >= 0 or self._mocap_obstacle >= 0:
             mujoco.mj_forward(self.plant.model, d)
-        # Gravity-compensated start at rest: settle the initial acceleration consistently.
         self.controller.reset()
         self.time = 0.0
         self.steps = 0
         self.state = self.model.update(q0, np.zeros(6), check=False)
-        self.ft_tare = self.plant.ft_wrench_world() if self.plant.has_ft else np.zeros(6)
-        # The F/T is tared with the arm at rest under gravity compensation (static tool weight).
+        # The F/T is tared with the arm held at rest (static tool weight, payload error included).
         self._tare_with_static_tool()
         self.ft_reading = np.zeros(6)
         self.kp = self.nominal_kp.copy()
