@@ -14,6 +14,7 @@ Polishing, nothing else: the gains and Kd come from the constructor). See README
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -34,7 +35,7 @@ from js10_env.errors import ConfigError
 from js10_env.kinematics import solve_ik
 from js10_env.model import AnalyticModel
 from js10_env.plant import Plant
-from js10_env.tasks import TASKS, ObstacleCirclingTask, PolishingTask, SingularApproachTask, Task
+from js10_env.tasks import TASKS, ObstacleCirclingTask, PhysicsBatch, PolishingTask, SingularApproachTask, Task
 
 ActionMode = Literal["variable_impedance", "fixed_gains"]
 
@@ -88,11 +89,13 @@ class JS10Env(gym.Env):
         kd_max: largest approach/contact damping gain Kd (1/s) of eq. 4.18-4.19.
         approach_threshold: eps_threshold of eq. 4.19 (m).
         max_force_offset: force set-point offset at action +-1 (N).
-        osc: base OSC configuration (task axes are set by the task).
+        osc: base OSC configuration (task axes are set by the task); an :class:`OSCConfig` or a
+            dict of its fields (e.g. ``{"null_space_dissipation": 0.0}``).
         obstacle_avoidance: apply the potential field of eq. 4.5-4.7 (ObstacleCircling).
         obstacle_gain / obstacle_influence: k_o and f(X_o) of eq. 4.7.
         force_safety_limit: true contact force that ends the episode (N).
         terminate_on_collision: end the episode when the arm touches anything but the workpiece.
+        record_trace: keep per-physics-step time series of the episode in :attr:`trace` (figures).
         render_mode: ``rgb_array`` or ``human``.
     """
 
@@ -115,12 +118,13 @@ class JS10Env(gym.Env):
         kd_max: float = 100.0,
         approach_threshold: float = 0.1,
         max_force_offset: float = 4.0,
-        osc: OSCConfig | None = None,
+        osc: OSCConfig | dict[str, Any] | None = None,
         obstacle_avoidance: bool = True,
         obstacle_gain: float = 2e-4,
         obstacle_influence: float = 0.08,
         force_safety_limit: float = 3000.0,
         terminate_on_collision: bool = True,
+        record_trace: bool = False,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -177,7 +181,15 @@ class JS10Env(gym.Env):
         self.model = AnalyticModel(spec, frame=self.task.frame)
         self.physics_dt = self.plant.timestep
         self.dt = self.physics_dt * frame_skip
-        base = osc or OSCConfig()
+        if isinstance(osc, dict):
+            unknown = sorted(set(osc) - {f.name for f in fields(OSCConfig)})
+            if unknown:
+                raise ConfigError(f"osc has unknown fields {unknown}; known: {sorted(f.name for f in fields(OSCConfig))}")
+            base = OSCConfig(**osc)
+        elif osc is None or isinstance(osc, OSCConfig):
+            base = osc or OSCConfig()
+        else:
+            raise ConfigError(f"osc must be an OSCConfig, a dict of its fields or None, got {type(osc).__name__}")
         self.base_osc = base
         self.controller = OperationalSpaceController(_with_axes(base, self.task.task_axes))
         self.nominal_kp = np.broadcast_to(np.asarray(base.kp, dtype=float), (6,)).copy()
@@ -201,9 +213,17 @@ class JS10Env(gym.Env):
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
+        self._has_ft_noise = bool(self._ft_noise.any())
+        self._offset_scale = np.array([max_position_offset if ax < 3 else max_rotation_offset for ax in self.task.motion_axes])
+        self._q_low = m.jnt_range[:, 0] + 1e-3
+        self._q_high = m.jnt_range[:, 1] - 1e-3
+        self._badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
         self._fromto = np.zeros(6)
+        self.record_trace = record_trace
+        self._trace: dict[str, list[Any]] = {}
         self.state = None
         self.time = 0.0
+        self.physics_step_count = 0
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -225,6 +245,7 @@ class JS10Env(gym.Env):
             mujoco.mj_forward(self.plant.model, d)
         self.controller.reset()
         self.time = 0.0
+        self.physics_step_count = 0
         self.steps = 0
         self.state = self.model.update(q0, np.zeros(6), check=False)
         # The F/T is tared with the arm held at rest (static tool weight, payload error included).
@@ -233,6 +254,7 @@ class JS10Env(gym.Env):
         self.kp = self.nominal_kp.copy()
         self.zeta = self.nominal_zeta
         self.offsets = np.zeros(6)
+        self.target_rotation = task.rotation
         self.force_offset = 0.0
         self.kd_approach = 0.0
         self.kd_contact = 0.0
@@ -240,8 +262,14 @@ class JS10Env(gym.Env):
         self.last_torque = np.zeros(6)
         self.normal_force = 0.0
         self.last_clearance = self.obstacle_clearance() if self.obstacle_geom >= 0 else math.inf
+        if self.is_polishing:
+            self.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, task.force_setpoint, 0.0, 0.0, 0.0]))  # type: ignore[attr-defined]
         task.reset_metrics()
         self.terminated_reason = ""
+        self.step_force_mean = self.step_force_peak = 0.0
+        self._trace = {}
+        if self.record_trace:
+            self._trace_policy_step()
         obs = self._observation()
         self._last_obs = obs
         return obs, {"task": task.name}
@@ -270,35 +298,25 @@ class JS10Env(gym.Env):
         a = np.clip(a, -1.0, 1.0)
         self._apply_action(a)
         task = self.task
-        pos_sum = ori_sum = effort_sum = force_sum = 0.0
-        force_peak = 0.0
-        terminated = False
-        n = 0
-        for _ in range(self.frame_skip):
-            ok, pos_err, ori_err, effort = self._physics_step()
-            if not ok:
-                terminated = True
-                break
-            n += 1
-            pos_sum += pos_err
-            ori_sum += ori_err
-            effort_sum += effort
-            force_sum += self.normal_force
-            force_peak = max(force_peak, self.normal_force)
-            task.physics_update(self, pos_err, ori_err, effort)
-            reason = self._check_termination()
-            if reason:
-                self.terminated_reason = reason
-                terminated = True
-                break
+        batch, terminated = self._physics_steps()
         self.steps += 1
-        n = max(n, 1)
-        self.step_force_mean = force_sum / n
-        self.step_force_peak = force_peak
+        if batch is not None:
+            task.record(self, batch)
+            n = len(batch.time)
+            pos_mean = float(batch.position_error.sum()) / n
+            ori_mean = float(batch.orientation_error.sum()) / n
+            effort_mean = float(batch.effort.sum()) / n
+            self.step_force_mean = float(batch.normal_force.sum()) / n
+            self.step_force_peak = float(batch.normal_force.max())
+        else:
+            pos_mean = ori_mean = effort_mean = self.step_force_mean = self.step_force_peak = 0.0
         if hasattr(task, "policy_update"):
             task.policy_update(self)  # type: ignore[attr-defined]
         if self.obstacle_geom >= 0:
             self.last_clearance = self.obstacle_clearance()
+        self._read_ft()
+        if self.record_trace:
+            self._trace_policy_step()
         unstable = self.terminated_reason == "unstable_simulation"
         if unstable:
             obs = self._last_obs.copy()
@@ -310,7 +328,7 @@ class JS10Env(gym.Env):
                 obs = self._last_obs.copy()
                 terms = {"instability": -10.0}
             else:
-                terms = task.reward_terms(self, pos_sum / n, ori_sum / n, effort_sum / n)
+                terms = task.reward_terms(self, pos_mean, ori_mean, effort_mean)
                 if terminated:
                     terms["termination"] = -10.0
         self._last_obs = obs
@@ -329,76 +347,142 @@ class JS10Env(gym.Env):
 
     # ------------------------------------------------------------------ internals
     def _apply_action(self, a: np.ndarray) -> None:
+        """Decode the action (README, "Actions"); held for the next ``frame_skip`` physics steps."""
         task = self.task
         k = self.n_offsets
-        axes = task.motion_axes
-        scale = np.array([self.max_position_offset if ax < 3 else self.max_rotation_offset for ax in axes])
+        axes = list(task.motion_axes)
         self.offsets = np.zeros(6)
-        self.offsets[list(axes)] = a[:k] * scale
-        if self.action_mode == "fixed_gains":
-            return
-        lo, hi = self.log_k
-        kp = self.nominal_kp.copy()
-        kp[list(axes)] = np.exp(lo + (a[k : 2 * k] + 1.0) * 0.5 * (hi - lo))
-        zlo, zhi = self.zeta_range
-        zeta = zlo + (a[2 * k] + 1.0) * 0.5 * (zhi - zlo)
-        self.controller.set_gains(kp, np.full(6, zeta))
+        self.offsets[axes] = a[:k] * self._offset_scale
+        rotation_offset = self.offsets[3:]
+        self.target_rotation = pin.exp3(rotation_offset) @ task.rotation if rotation_offset.any() else task.rotation
+        if self.action_mode == "variable_impedance":
+            lo, hi = self.log_k
+            kp = self.nominal_kp.copy()
+            kp[axes] = np.exp(lo + (a[k : 2 * k] + 1.0) * 0.5 * (hi - lo))
+            zlo, zhi = self.zeta_range
+            zeta = zlo + (a[2 * k] + 1.0) * 0.5 * (zhi - zlo)
+            self.controller.set_gains(kp, np.full(6, zeta))
+            if self.is_polishing:
+                self.force_offset = float(a[2 * k + 1]) * self.max_force_offset
+                self.kd_approach = (float(a[2 * k + 2]) + 1.0) * 0.5 * self.kd_max
+                self.kd_contact = (float(a[2 * k + 3]) + 1.0) * 0.5 * self.kd_max
         if self.is_polishing:
-            self.force_offset = float(a[2 * k + 1]) * self.max_force_offset
-            self.kd_approach = (float(a[2 * k + 2]) + 1.0) * 0.5 * self.kd_max
-            self.kd_contact = (float(a[2 * k + 3]) + 1.0) * 0.5 * self.kd_max
+            fz = self.task.force_setpoint + self.force_offset  # type: ignore[attr-defined]
+            self.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
 
-    def _physics_step(self) -> tuple[bool, float, float, float]:
-        plant, task = self.plant, self.task
-        d = plant.data
-        state = self.model.update(d.qpos, d.qvel, check=False)
-        self.state = state
-        pos, vel, acc = task.reference(self.time)
-        target_pos = pos + self.offsets[:3]
-        rot = task.rotation
-        if self.offsets[3:].any():
-            rot = pin.exp3(self.offsets[3:]) @ rot
-        target = MotionTarget(target_pos, rot, np.concatenate([vel, np.zeros(3)]), np.concatenate([acc, np.zeros(3)]))
-        force = None
-        extra = None
-        null_torque = None
-        wrench = None
-        if plant.has_ft:
-            raw = plant.ft_wrench_world() - self.ft_tare
-            noise = self.np_random.standard_normal(6) * self._ft_noise if self._ft_noise.any() else 0.0
-            # Reading as the wrench the tool applies to the environment (thesis's F_contact).
-            self.ft_reading = raw + noise
-        if self.is_polishing:
-            p_task: PolishingTask = task  # type: ignore[assignment]
-            wrench = self.ft_reading
-            fz = p_task.force_setpoint + self.force_offset
-            force = ForceTarget(np.eye(3), (False, False, True), np.array([0, 0, fz, 0, 0, 0.0]))
-            distance = float(state.position[2] - p_task.surface_z)
-            if -wrench[2] > self.impact_detect_force:
-                self.contact_latched = True
-            gain = approach_damping_gain(distance, self.kd_approach, self.approach_threshold)
-            if self.contact_latched:
-                gain += self.kd_contact
-            if gain > 0:
-                extra = np.zeros(6)
-                extra[2] = -gain * state.twist[2]
-        if self.obstacle_avoidance:
-            null_torque = self._obstacle_torque(state)
-        out = self.controller.compute(state, target, force, wrench, extra, null_torque, self.physics_dt)
-        self.last_torque = np.clip(out.torque, -plant.torque_limit, plant.torque_limit)
-        plant.step(out.torque)
-        self.time += self.physics_dt
-        if not plant.step_ok() or float(np.max(np.abs(d.qvel))) > 50.0:
-            self.terminated_reason = "unstable_simulation"
-            return False, 0.0, 0.0, 0.0
-        if self.is_polishing:
-            self.normal_force = self._workpiece_normal_force()
-        axes = task.task_axes
-        err = out.error
-        pos_err = float(np.linalg.norm(state.position - pos)) if not self.is_polishing else float(np.linalg.norm((state.position - pos)[:2]))
-        ori_err = float(np.linalg.norm(err[3:])) if len(axes) == 6 else 0.0
-        effort = float(np.sum((self.last_torque / plant.torque_limit) ** 2))
-        return True, pos_err, ori_err, effort
+    def _read_ft(self, noise: np.ndarray | None = None) -> np.ndarray:
+        """The wrist F/T reading: tared, with the plant's sensor noise, as the wrench the tool
+        applies to the environment (the thesis's F_contact)."""
+        raw = self.plant.ft_wrench_world() - self.ft_tare
+        if noise is None:
+            noise = self.np_random.standard_normal(6) * self._ft_noise if self._has_ft_noise else None
+        self.ft_reading = raw + noise if noise is not None else raw
+        return self.ft_reading
+
+    def _physics_steps(self) -> tuple[Any, bool]:
+        """``frame_skip`` physics steps under the held action: the OSC torque is recomputed at
+        each one, the reference advances at each one, and the metrics' inputs are recorded at
+        each one (returned as one :class:`PhysicsBatch`)."""
+        plant, task, model, ctrl = self.plant, self.task, self.model, self.controller
+        m, d = plant.model, plant.data
+        dt, n_steps = self.physics_dt, self.frame_skip
+        t0 = self.physics_step_count * dt
+        times = t0 + dt * np.arange(n_steps)
+        ref_pos, ref_vel, ref_acc = task.reference_batch(times)
+        target_pos = ref_pos + self.offsets[:3]
+        vel6 = np.zeros((n_steps, 6))
+        vel6[:, :3] = ref_vel
+        acc6 = np.zeros((n_steps, 6))
+        acc6[:, :3] = ref_acc
+        target = MotionTarget(target_pos[0], self.target_rotation, vel6[0], acc6[0])
+        polishing = self.is_polishing
+        noise = self.np_random.standard_normal((n_steps, 6)) * self._ft_noise if polishing and self._has_ft_noise else None
+        six_axes = len(task.task_axes) == 6
+        avoid = self.obstacle_avoidance and self._obstacle_near()
+        limit = plant.torque_limit
+        lo_q, hi_q = self._q_low, self._q_high
+        positions = np.empty((n_steps, 3))
+        torques = np.empty((n_steps, 6))
+        speeds = np.empty(n_steps)
+        ori_err = np.zeros(n_steps)
+        normal = np.zeros(n_steps)
+        touch = np.zeros(n_steps, dtype=bool)
+        trace = self.record_trace
+        terminated = False
+        done = 0
+        for i in range(n_steps):
+            state = model.update(d.qpos, d.qvel, check=False)
+            self.state = state
+            target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
+            force = wrench = extra = null_torque = None
+            if polishing:
+                wrench = self._read_ft(None if noise is None else noise[i])
+                force = self.force_target
+                if -wrench[2] > self.impact_detect_force:
+                    self.contact_latched = True
+                gain = approach_damping_gain(float(state.position[2]) - task.surface_z, self.kd_approach, self.approach_threshold)  # type: ignore[attr-defined]
+                if self.contact_latched:
+                    gain += self.kd_contact
+                if gain > 0:
+                    extra = np.zeros(6)
+                    extra[2] = -gain * state.twist[2]
+            if avoid:
+                null_torque = self._obstacle_torque(state)
+            out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt)
+            np.clip(out.torque, -limit, limit, out=d.ctrl)
+            torques[i] = d.ctrl
+            positions[i] = state.position
+            twist = state.twist
+            speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+            if six_axes:
+                e = out.error
+                ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+            if trace:
+                self._trace_physics_step(times[i], state, ref_pos[i], out)
+            mujoco.mj_step(m, d)
+            self.physics_step_count += 1
+            done = i + 1
+            qv = float(d.qvel.dot(d.qvel))
+            if not (qv < 2500.0) or int(d.warning[self._badqacc].number) > 0:  # NaN, > 50 rad/s or a solver blow-up
+                self.terminated_reason = "unstable_simulation"
+                terminated = True
+                done = i  # this step's outcome is not a valid measurement
+                break
+            if polishing:
+                normal[i] = self._workpiece_normal_force()
+            if d.ncon:
+                touch[i], reason = self._contact_check()
+                if reason:
+                    self.terminated_reason, terminated = reason, True
+                    break
+            q = d.qpos
+            if ((q < lo_q) | (q > hi_q)).any():
+                self.terminated_reason, terminated = "joint_limit", True
+                break
+            if normal[i] > self.force_safety_limit:
+                self.terminated_reason, terminated = "force_limit", True
+                break
+        self.time = self.physics_step_count * dt
+        if done == 0:
+            return None, terminated
+        pos_diff = positions[:done] - ref_pos[:done]
+        if polishing:
+            pos_diff = pos_diff[:, :2]
+        scaled = torques[:done] / limit
+        batch = PhysicsBatch(
+            time=times[:done] + dt,
+            position_error=np.sqrt(np.einsum("ij,ij->i", pos_diff, pos_diff)),
+            orientation_error=ori_err[:done],
+            effort=np.einsum("ij,ij->i", scaled, scaled),
+            peak_torque=np.abs(torques[:done]).max(axis=1),
+            speed=speeds[:done],
+            normal_force=normal[:done],
+            obstacle_contact=touch[:done],
+        )
+        self.last_torque = torques[done - 1].copy()
+        if polishing:
+            self.normal_force = float(normal[done - 1])
+        return batch, terminated
 
     def _obstacle_torque(self, state: Any) -> np.ndarray:
         obstacle = self.task.obstacle  # type: ignore[attr-defined]
@@ -424,10 +508,55 @@ class JS10Env(gym.Env):
                 total += buf[0]
         return total
 
-    def obstacle_contact(self) -> bool:
-        d = self.plant.data
-        og = self.obstacle_geom
-        return any((d.contact[i].geom1 == og or d.contact[i].geom2 == og) for i in range(d.ncon))
+    def _obstacle_near(self) -> bool:
+        """Whether any PSP may come within the potential's influence during the next policy step.
+
+        The potential of eq. 4.7 is zero beyond ``obstacle_influence``; the PSP torques are only
+        computed when the smallest PSP clearance, less the distance the fastest PSP can cover in
+        one policy step at three times its present speed plus 0.05 m, is inside it.
+        """
+        state = self.state
+        obstacle = self.task.obstacle  # type: ignore[attr-defined]
+        center = np.asarray(obstacle.center)
+        worst = math.inf
+        fastest = 0.0
+        for frame, offset, radius in _PSPS:
+            p, j = self.model.point_jacobian(state.q, frame, np.array(offset))
+            worst = min(worst, float(np.linalg.norm(p - center)) - obstacle.radius - radius)
+            fastest = max(fastest, float(np.linalg.norm(j.dot(state.qd))))
+        return worst - (3.0 * fastest * self.dt + 0.05) < self.obstacle_influence
+
+    def _trace_physics_step(self, t: float, state: Any, reference: np.ndarray, out: Any) -> None:
+        tr = self._trace
+        tr.setdefault("time", []).append(t)
+        tr.setdefault("position", []).append(state.position.copy())
+        tr.setdefault("reference", []).append(reference.copy())
+        diff = state.position - reference
+        tr.setdefault("position_error_mm", []).append(1e3 * float(np.linalg.norm(diff[:2] if self.is_polishing else diff)))
+        tr.setdefault("orientation_error_deg", []).append(math.degrees(float(np.linalg.norm(out.error[3:]))) if len(self.task.task_axes) == 6 else 0.0)
+        tr.setdefault("normal_force_N", []).append(self.normal_force)
+        tr.setdefault("ft_force_z_N", []).append(float(self.ft_reading[2]))
+        tr.setdefault("torque_Nm", []).append(self.plant.data.ctrl.copy())
+        tr.setdefault("q", []).append(state.q.copy())
+
+    def _trace_policy_step(self) -> None:
+        tr = self._trace
+        tr.setdefault("policy_time", []).append(self.time)
+        tr.setdefault("clearance_mm", []).append(1e3 * self.last_clearance if self.obstacle_geom >= 0 else math.nan)
+        sigma = np.linalg.svd(self.state.jacobian[:3], compute_uv=False)
+        tr.setdefault("min_singular_value", []).append(float(sigma[-1]))
+
+    @property
+    def trace(self) -> dict[str, np.ndarray]:
+        """Time series of the current (or last) episode with ``record_trace=True``: at the physics
+        rate ``time`` (s), ``position``, ``reference`` (m, (T, 3)), ``position_error_mm``,
+        ``orientation_error_deg``, ``normal_force_N`` (true contact force), ``ft_force_z_N``
+        (measured, noisy), ``torque_Nm`` and ``q`` ((T, 6)); at the policy rate ``policy_time``,
+        ``clearance_mm`` (ObstacleCircling, else NaN) and ``min_singular_value`` (of the position
+        Jacobian)."""
+        if not self.record_trace:
+            raise RuntimeError("construct the env with record_trace=True to record a trace")
+        return {k: np.asarray(v) for k, v in self._trace.items()}
 
     def obstacle_clearance(self) -> float:
         """Smallest distance between any arm/tool geometry and the obstacle (m; MuJoCo mj_geomDistance)."""
@@ -438,24 +567,25 @@ class JS10Env(gym.Env):
             best = min(best, dist)
         return best
 
-    def _check_termination(self) -> str:
+    def _contact_check(self) -> tuple[bool, str]:
+        """(arm touches the obstacle, termination reason or ""): any contact of an arm or tool
+        geometry with anything but the workpiece ends the episode if ``terminate_on_collision``."""
         d = self.plant.data
-        m = self.plant.model
+        mask = self._arm_geom_mask
+        touching = False
         for i in range(d.ncon):
             con = d.contact[i]
             g1, g2 = int(con.geom1), int(con.geom2)
-            if self.is_polishing and {g1, g2} == {self.workpiece_geom, self.pad_geom}:
+            if self.is_polishing and (g1 == self.workpiece_geom or g2 == self.workpiece_geom) and (g1 == self.pad_geom or g2 == self.pad_geom):
                 continue
-            if (self._arm_geom_mask[g1] or self._arm_geom_mask[g2]) and self.terminate_on_collision:
-                other = g2 if self._arm_geom_mask[g1] else g1
-                name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other) or str(other)
-                return f"collision_with_{name}"
-        q = d.qpos
-        if np.any(q <= m.jnt_range[:, 0] + 1e-3) or np.any(q >= m.jnt_range[:, 1] - 1e-3):
-            return "joint_limit"
-        if self.normal_force > self.force_safety_limit:
-            return "force_limit"
-        return ""
+            if mask[g1] or mask[g2]:
+                other = g2 if mask[g1] else g1
+                if other == self.obstacle_geom:
+                    touching = True
+                if self.terminate_on_collision:
+                    name = mujoco.mj_id2name(self.plant.model, mujoco.mjtObj.mjOBJ_GEOM, other) or str(other)
+                    return touching, f"collision_with_{name}"
+        return touching, ""
 
     def _observation(self) -> np.ndarray:
         s = self.state

@@ -73,7 +73,9 @@ class AnalyticModel:
         self.frame = frame
         self.frame_id = self.frame_id_of(frame)
         self._zero = np.zeros(self.nv)
-        self._lower = np.tril(np.ones((self.nv, self.nv), dtype=bool), -1)
+        rows, cols = np.triu_indices(self.nv, 1)
+        self._upper_flat = rows * self.nv + cols  # flat indices of the strict upper triangle
+        self._lower_flat = cols * self.nv + rows  # and of its mirror image
 
     def frame_id_of(self, name: str) -> int:
         """Pinocchio frame index of a site or body; raises naming the frame if unknown."""
@@ -91,31 +93,31 @@ class AnalyticModel:
 
     def update(self, q: np.ndarray, qd: np.ndarray, check: bool = True) -> ModelState:
         """All model quantities at (q, qd) for the operational frame (one pass of Pinocchio)."""
-        q = np.asarray(q, dtype=float)
-        qd = np.asarray(qd, dtype=float)
+        q = np.array(q, dtype=float)  # copies: the caller's buffers (MjData.qpos) change on the next step
+        qd = np.array(qd, dtype=float)
         if check:
             self.check_state(q, qd)
         model, data, fid = self.model, self.data, self.frame_id
-        # Kinematics with qddot = 0 gives the drift acceleration Jdot qdot of the frame.
-        pin.forwardKinematics(model, data, q, qd, self._zero)
-        pin.updateFramePlacement(model, data, fid)
-        acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
-        jdot_qdot = np.concatenate((acc.linear, acc.angular))
-        # One pass: mass matrix (upper triangle), nonlinear effects, joint Jacobians, gravity.
+        # One pass: kinematics (qddot = 0, so the frame acceleration is Jdot qdot), mass matrix
+        # (upper triangle), nonlinear effects, joint Jacobians and gravity.
         pin.computeAllTerms(model, data, q, qd)
+        pin.updateFramePlacement(model, data, fid)
+        jdot_qdot = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
         jac = pin.getFrameJacobian(model, data, fid, _LWA)
         mass = data.M.copy()
-        np.copyto(mass, mass.T, where=self._lower)  # crba fills only the upper triangle
+        flat = mass.reshape(-1)
+        flat[self._lower_flat] = flat[self._upper_flat]  # crba fills only the upper triangle
         mass_inv = pin.computeMinverse(model, data, q).copy()
-        np.copyto(mass_inv, mass_inv.T, where=self._lower)
-        placement = data.oMf[fid]
+        flat = mass_inv.reshape(-1)
+        flat[self._lower_flat] = flat[self._upper_flat]
+        pose = data.oMf[fid].homogeneous
         grav = data.g.copy()
         return ModelState(
             q=q,
             qd=qd,
-            position=placement.translation.copy(),
-            rotation=placement.rotation.copy(),
-            twist=jac @ qd,
+            position=pose[:3, 3],
+            rotation=pose[:3, :3],
+            twist=jac.dot(qd),
             jacobian=jac,
             jdot_qdot=jdot_qdot,
             mass_matrix=mass,

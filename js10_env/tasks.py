@@ -1,7 +1,7 @@
 """The four tasks (thesis chapter 5): reference, scene, metrics and reward terms of each.
 
-A task never steps physics; :class:`js10_env.env.JS10Env` calls :meth:`Task.physics_update`
-once per physics step (so impact peaks are taken at 1 kHz) and :meth:`Task.reward_terms` once
+A task never steps physics; :class:`js10_env.env.JS10Env` calls :meth:`Task.record`
+once per policy step with the arrays of its physics steps (so impact peaks are taken at 1 kHz) and :meth:`Task.reward_terms` once
 per policy step.
 """
 
@@ -31,6 +31,18 @@ def _smooth_phase(t: float, ramp: float) -> tuple[float, float, float]:
     return ramp * (x**3 - 0.5 * x**4), 3 * x * x - 2 * x**3, (6 * x - 6 * x * x) / ramp
 
 
+def _smooth_phase_batch(t: np.ndarray, ramp: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_smooth_phase` for an array of times."""
+    if ramp <= 0:
+        return t.copy(), np.ones_like(t), np.zeros_like(t)
+    x = np.clip(t / ramp, 0.0, 1.0)
+    inside = t < ramp
+    s = np.where(inside, ramp * (x**3 - 0.5 * x**4), t - ramp / 2.0)
+    ds = np.where(inside, 3 * x * x - 2 * x**3, 1.0)
+    dds = np.where(inside, (6 * x - 6 * x * x) / ramp, 0.0)
+    return s, ds, dds
+
+
 @dataclass
 class Circle:
     """A horizontal circle X_d(t) with a smooth start (thesis 5.1, 5.3)."""
@@ -54,6 +66,53 @@ class Circle:
             [-r * c * (w * ds) ** 2 - r * sn * w * dds, -r * sn * (w * ds) ** 2 + r * c * w * dds, 0.0]
         )
         return pos, vel, acc
+
+    def at_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`at` for an array of times: positions, velocities, accelerations (m, 3)."""
+        s, ds, dds = _smooth_phase_batch(np.asarray(t, dtype=float) - self.t0, self.ramp)
+        w = 2 * math.pi / self.period
+        a = self.start_angle + w * s
+        c, sn = np.cos(a), np.sin(a)
+        r = self.radius
+        m = len(s)
+        pos = np.empty((m, 3))
+        pos[:, 0] = self.center[0] + r * c
+        pos[:, 1] = self.center[1] + r * sn
+        pos[:, 2] = self.center[2]
+        wd = w * ds
+        vel = np.zeros((m, 3))
+        vel[:, 0] = -r * sn * wd
+        vel[:, 1] = r * c * wd
+        acc = np.zeros((m, 3))
+        acc[:, 0] = -r * c * wd * wd - r * sn * w * dds
+        acc[:, 1] = -r * sn * wd * wd + r * c * w * dds
+        return pos, vel, acc
+
+
+@dataclass
+class PhysicsBatch:
+    """What the env measured over the physics steps of one policy step (arrays of length m).
+
+    The pose errors are of the state at the start of each physics step against the reference at
+    that time; forces and contacts are measured after the step, at ``time``.
+    """
+
+    time: np.ndarray
+    """Simulation time at the end of each physics step (s)."""
+    position_error: np.ndarray
+    """Operational-point position error (m; Polishing: in the surface plane)."""
+    orientation_error: np.ndarray
+    """Rotation-vector error norm (rad; zeros for position tasks)."""
+    effort: np.ndarray
+    """sum_i (tau_i / tau_max_i)^2 of the applied torques."""
+    peak_torque: np.ndarray
+    """max_i |tau_i| of the applied torques (N m)."""
+    speed: np.ndarray
+    """Operational-point speed (m/s)."""
+    normal_force: np.ndarray
+    """True normal contact force of the workpiece on the tool (N; zeros without a workpiece)."""
+    obstacle_contact: np.ndarray
+    """Whether any arm geometry touches the obstacle."""
 
 
 class Task:
@@ -82,6 +141,11 @@ class Task:
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise NotImplementedError
 
+    def reference_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`reference` at an array of times, as (m, 3) arrays (override for speed)."""
+        rows = [self.reference(float(ti)) for ti in t]
+        return tuple(np.array([r[i] for r in rows]) for i in range(3))  # type: ignore[return-value]
+
     def start_position(self) -> np.ndarray:
         return self.reference(0.0)[0]
 
@@ -93,12 +157,14 @@ class Task:
         self.effort = 0.0
         self.n_steps = 0
 
-    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
-        self.sq_pos_err += pos_err * pos_err
-        self.max_pos_err = max(self.max_pos_err, pos_err)
-        self.sq_ori_err += ori_err * ori_err
-        self.effort += torque_norm_sq
-        self.n_steps += 1
+    def record(self, env: object, batch: PhysicsBatch) -> None:
+        """Accumulate the metrics over one policy step's physics steps (all at the physics rate)."""
+        pe = batch.position_error
+        self.sq_pos_err += float(pe.dot(pe))
+        self.max_pos_err = max(self.max_pos_err, float(pe.max()))
+        self.sq_ori_err += float(batch.orientation_error.dot(batch.orientation_error))
+        self.effort += float(batch.effort.sum())
+        self.n_steps += len(pe)
 
     def task_distance(self, env: object) -> float:
         return 0.0
@@ -159,6 +225,9 @@ class FreeMotionTask(Task):
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.circle.at(t)
 
+    def reference_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.circle.at_batch(t)
+
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
         terms = super().reward_terms(env, pos_err, ori_err, effort)
         if self.task_dof == 6:
@@ -205,6 +274,11 @@ class SingularApproachTask(Task):
         zero = np.zeros(3)
         return (self.start.copy() if t < 0 else self.target), zero, zero
 
+    def reference_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        m = len(t)
+        pos = np.where(np.asarray(t)[:, None] < 0, self.start, self.target)
+        return pos, np.zeros((m, 3)), np.zeros((m, 3))
+
     def start_position(self) -> np.ndarray:
         return self.start
 
@@ -218,19 +292,21 @@ class SingularApproachTask(Task):
         self.final_error = math.inf
         self.start_q = None
 
-    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
-        super().physics_update(env, pos_err, ori_err, torque_norm_sq)
-        t = env.time  # type: ignore[attr-defined]
-        self.final_error = pos_err
-        if pos_err > self.settle_tolerance:
-            self.settle_time = math.inf
+    def record(self, env: object, batch: PhysicsBatch) -> None:
+        super().record(env, batch)
+        pe = batch.position_error
+        self.final_error = float(pe[-1])
+        settled = pe <= self.settle_tolerance
+        violations = np.flatnonzero(~settled)
+        if violations.size:
+            j = int(violations[-1])
+            self.settle_time = float(batch.time[j + 1]) if j + 1 < len(pe) else math.inf
         elif math.isinf(self.settle_time):
-            self.settle_time = t
-        self.peak_torque = max(self.peak_torque, float(np.max(np.abs(env.last_torque))))  # type: ignore[attr-defined]
-        if not math.isinf(self.settle_time):
-            speed = float(np.linalg.norm(env.state.twist[:3]))  # type: ignore[attr-defined]
-            self.after_settle_sq_speed += speed * speed
-            self.after_settle_n += 1
+            self.settle_time = float(batch.time[0])
+        self.peak_torque = max(self.peak_torque, float(batch.peak_torque.max()))
+        speed = batch.speed[settled]
+        self.after_settle_sq_speed += float(speed.dot(speed))
+        self.after_settle_n += int(settled.sum())
 
     def policy_update(self, env: object) -> None:
         sigma = np.linalg.svd(env.state.jacobian[:3], compute_uv=False)  # type: ignore[attr-defined]
@@ -301,18 +377,21 @@ class ObstacleCirclingTask(Task):
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.circle.at(t)
 
+    def reference_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.circle.at_batch(t)
+
     def reset_metrics(self) -> None:
         super().reset_metrics()
         self.min_clearance = math.inf
         self.collisions = 0
         self._in_collision = False
 
-    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
-        super().physics_update(env, pos_err, ori_err, torque_norm_sq)
-        touching = env.obstacle_contact()  # type: ignore[attr-defined]
-        if touching and not self._in_collision:
-            self.collisions += 1
-        self._in_collision = touching
+    def record(self, env: object, batch: PhysicsBatch) -> None:
+        super().record(env, batch)
+        touching = batch.obstacle_contact
+        previous = np.concatenate(([self._in_collision], touching[:-1]))
+        self.collisions += int(np.count_nonzero(touching & ~previous))
+        self._in_collision = bool(touching[-1])
 
     def policy_update(self, env: object) -> None:
         self.min_clearance = min(self.min_clearance, env.obstacle_clearance())  # type: ignore[attr-defined]
@@ -383,9 +462,11 @@ class PolishingTask(Task):
         self.path = Circle(np.array([self.center[0], self.center[1], self.surface_z]), 0.08, 4.0, start_angle=0.0, t0=1.5, ramp=0.5)
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        pos, vel, acc = self.path.at(t)
-        # Before the path starts it holds its first point; the radius offset keeps it continuous.
-        return pos, vel, acc
+        # Before the path starts (t0) it holds its first point.
+        return self.path.at(t)
+
+    def reference_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.path.at_batch(t)
 
     def start_position(self) -> np.ndarray:
         p = self.path.at(0.0)[0].copy()
@@ -403,27 +484,30 @@ class PolishingTask(Task):
         self.n_path = 0
         self.peak_force = 0.0
 
-    def physics_update(self, env: object, pos_err: float, ori_err: float, torque_norm_sq: float) -> None:
-        self.effort += torque_norm_sq
-        self.sq_ori_err += ori_err * ori_err
-        self.n_steps += 1
-        t = env.time  # type: ignore[attr-defined]
-        fn = env.normal_force  # type: ignore[attr-defined]
-        self.peak_force = max(self.peak_force, fn)
-        if fn > self.contact_force_threshold and math.isinf(self.first_contact):
-            self.first_contact = t
+    def record(self, env: object, batch: PhysicsBatch) -> None:
+        self.effort += float(batch.effort.sum())
+        self.sq_ori_err += float(batch.orientation_error.dot(batch.orientation_error))
+        self.n_steps += len(batch.time)
+        t, fn = batch.time, batch.normal_force
+        self.peak_force = max(self.peak_force, float(fn.max()))
         if math.isinf(self.first_contact):
-            return
-        if t - self.first_contact <= self.impact_window:
-            self.impact_peak = max(self.impact_peak, fn)
-        else:
-            err = fn - abs(self.force_setpoint)
-            self.sq_force_err += err * err
-            self.n_force += 1
-            self.n_lost += fn <= 0.0  # no normal force at all: contact lost
-        if t >= self.path.t0:
-            self.sq_path_err += pos_err * pos_err
-            self.n_path += 1
+            touching = np.flatnonzero(fn > self.contact_force_threshold)
+            if not touching.size:
+                return
+            self.first_contact = float(t[touching[0]])
+        after = t >= self.first_contact
+        window = after & (t - self.first_contact <= self.impact_window)
+        if window.any():
+            self.impact_peak = max(self.impact_peak, float(fn[window].max()))
+        held = after & ~window
+        err = fn[held] - abs(self.force_setpoint)
+        self.sq_force_err += float(err.dot(err))
+        self.n_force += int(held.sum())
+        self.n_lost += int(np.count_nonzero(fn[held] <= 0.0))  # no normal force at all: contact lost
+        on_path = after & (t >= self.path.t0)
+        pe = batch.position_error[on_path]
+        self.sq_path_err += float(pe.dot(pe))
+        self.n_path += int(on_path.sum())
 
     def task_distance(self, env: object) -> float:
         return float(env.state.position[2] - self.surface_z)  # type: ignore[attr-defined]

@@ -93,6 +93,7 @@ def test_decoupled_closed_loop_gives_commanded_task_acceleration(spec: ArmSpec, 
         assert _closed_loop_acceleration(spec, model, axes, q, qd) < 1e-6
 
 
+@pytest.mark.filterwarnings("ignore:invalid value encountered in inv")  # the exactly singular case
 def test_plain_inverse_blows_up_and_robust_stays_bounded_at_singularities(model: AnalyticModel) -> None:
     target_offset = np.array([0.05, 0.0, 0.05])
     results = {}
@@ -218,3 +219,36 @@ def test_bad_config_and_inputs_raise_naming_the_argument(model: AnalyticModel) -
         OperationalSpaceController().compute(st, MotionTarget(st.position), ForceTarget(np.eye(3), (False, False, True), np.zeros(6)))
     with pytest.raises(ConfigError, match="threshold"):
         approach_damping_gain(0.1, 1.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        {"task_axes": (0, 1, 2)},
+        {"task_axes": (0, 1, 2), "singularity_gain": 50.0, "singularity_threshold": 0.9, "compensate_null_space_bias": False},
+        {"task_axes": (0, 1, 2), "compensate_coriolis": False, "inertia_inverse": "plain"},
+        {"task_axes": (0, 1, 2, 3, 4, 5)},
+        {"task_axes": (0, 1, 2, 3, 4, 5), "force_kv": 3.0, "inertia_inverse": "plain"},
+    ],
+)
+def test_lean_controller_equals_the_equation_by_equation_reference(model: AnalyticModel, config: dict) -> None:
+    """compute (lean production path) and compute_reference (eq. by eq.) give the same law."""
+    rng = np.random.default_rng(11)
+    lean, ref = OperationalSpaceController(OSCConfig(**config)), OperationalSpaceController(OSCConfig(**config))
+    force = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, -5.0, 0.0, 0.0, 0.0]))
+    for q, qd in random_states(6, seed=12):
+        st = model.update(q, qd)
+        rot = st.rotation @ np.array([[1, 0, 0], [0, 0.995, -0.0998], [0, 0.0998, 0.995]])
+        target = MotionTarget(st.position + rng.uniform(-0.05, 0.05, 3), rot, rng.uniform(-0.2, 0.2, 6), rng.uniform(-1, 1, 6))
+        extra, null = rng.uniform(-1, 1, 6), rng.uniform(-5, 5, 6)
+        wrench = np.array([0.3, -0.2, -4.0, 0.01, 0.02, 0.0])
+        cases = [(None, None, None, None), (None, None, extra, null)]
+        if len(config["task_axes"]) == 6:
+            cases.append((force, wrench, extra, None))
+        for f, w, e, n in cases:
+            a = lean.compute(st, target, f, w, e, n)
+            b = ref.compute_reference(st, target, f, w, e, n)
+            scale = 1.0 + float(np.abs(b.torque).max())
+            assert np.allclose(a.torque, b.torque, rtol=0, atol=1e-9 * scale)
+            for name in ("f_star", "null_torque", "lam", "error"):
+                assert np.allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-9), name

@@ -176,6 +176,8 @@ def singularity_escape_torque(
     """Gamma_0 = -A(q) [grad V_0(q) + k_vq qdot] (eq. 4.3) with V_0 = sum 1/2 k (|S| - S_0)^2
     for |S| < S_0 (eq. 4.4): a push away from the elbow and wrist locks plus joint dissipation.
     Project it with N^T before applying it."""
+    if gain <= 0:
+        return -dissipation * mass_matrix.dot(qd)
     grad = np.zeros(q.shape[0])
     if gain > 0:
         s_elbow, s_wrist = math.cos(q[2]), math.sin(q[4])
@@ -380,11 +382,35 @@ class ControlOutput:
     """Torques and the terms that made them (for logging and tests)."""
 
     torque: np.ndarray
+    """Gamma (n,), before the actuator limits."""
     f_star: np.ndarray
-    task_force: np.ndarray
+    """The task acceleration that Lambda decouples (k,): Omega F*_motion (eq. 4.1) plus the
+    damping of eq. 4.18-4.19 and -k_vf Omega-bar Xdot, before -Jdot qdot."""
     null_torque: np.ndarray
+    """Gamma_0 (n,) before the projection N^T (zero when the task has no null space)."""
     lam: np.ndarray
+    """Lambda (k, k), eq. 3.40."""
     error: np.ndarray
+    """Pose error X - X_d (6,) in the representation of ``orientation_error`` (zeros for
+    uncontrolled rotation axes of a position task)."""
+
+
+try:  # numpy's LAPACK gufunc without np.linalg.inv's wrapper: 1.4 us instead of 4 us for 3x3
+    from numpy.linalg import _umath_linalg
+
+    def _fast_inverse(matrix: np.ndarray) -> np.ndarray:
+        """Inverse of a small matrix; NaN entries and a RuntimeWarning (no LinAlgError) if it is
+        exactly singular, which the callers' trace check turns into the robust path."""
+        return _umath_linalg.inv(matrix, signature="d->d")
+
+except ImportError:  # pragma: no cover - other numpy layouts
+
+    def _fast_inverse(matrix: np.ndarray) -> np.ndarray:
+        """Inverse of a small matrix; non-finite entries (no LinAlgError) if it is singular."""
+        try:
+            return np.linalg.inv(matrix)
+        except np.linalg.LinAlgError:
+            return np.full_like(matrix, np.nan)
 
 
 class OperationalSpaceController:
@@ -392,6 +418,9 @@ class OperationalSpaceController:
 
     It holds only its configuration and the force integrator; the model quantities come in
     each call as a :class:`ModelState`, so it never touches a simulator.
+
+    :meth:`compute` is the lean production path (about 10 numpy calls); :meth:`compute_reference`
+    is the same law written equation by equation, and a test holds the two equal.
     """
 
     def __init__(self, config: OSCConfig | None = None) -> None:
@@ -404,6 +433,14 @@ class OperationalSpaceController:
         self.force_integral = np.zeros(6)
         self._position_only = tuple(c.task_axes) == POSITION_AXES
         self._all_axes = tuple(c.task_axes) == ALL_AXES
+        self._lean = (self._position_only or self._all_axes) and c.orientation_error == "axis_angle"
+        self._set_axis_gains()
+        self._diagonal = {k: np.eye(k).reshape(-1) for k in range(1, 7)}  # trace(L) = diag . vec(L)
+        self._selection_cache: dict[tuple[bytes, tuple[bool, ...], tuple[bool, ...]], tuple[np.ndarray, np.ndarray]] = {}
+
+    def _set_axis_gains(self) -> None:
+        k = 3 if self._position_only else 6
+        self._kp_k, self._kv_k = self.kp[:k].copy(), self.kv[:k].copy()
 
     def reset(self) -> None:
         """Clear the force integrator (call at episode start)."""
@@ -414,6 +451,7 @@ class OperationalSpaceController:
         self.kp = _per_axis("kp", tuple(kp), 0.0, 1e5)
         zeta = _per_axis("damping_ratio", tuple(damping_ratio), 0.0, 10.0)
         self.kv = 2.0 * zeta * np.sqrt(self.kp)
+        self._set_axis_gains()
 
     def task_error(self, state: ModelState, target: MotionTarget) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pose error (6,), the operational Jacobian rows (6, n) and Jdot qdot (6,) in the
@@ -433,6 +471,45 @@ class OperationalSpaceController:
         jdqd[3:] = e_r @ state.jdot_qdot[3:]  # the Edot term is neglected (thesis uses mu-hat = 0)
         return err, jac, jdqd
 
+    def _selection(self, force: ForceTarget) -> tuple[np.ndarray, np.ndarray]:
+        """Omega, Omega-bar restricted to the task axes, cached per task frame and axes."""
+        key = (np.asarray(force.task_rotation, dtype=float).tobytes(), tuple(force.force_axes), tuple(force.moment_axes))
+        hit = self._selection_cache.get(key)
+        if hit is None:
+            omega, omega_bar = selection_matrices(force.task_rotation, force.force_axes, force.moment_axes)
+            ix = np.ix_(self.axes, self.axes)
+            hit = (np.ascontiguousarray(omega[ix]), np.ascontiguousarray(omega_bar[ix]))
+            if len(self._selection_cache) > 64:
+                self._selection_cache.clear()
+            self._selection_cache[key] = hit
+        return hit
+
+    def _force_servo(self, force: ForceTarget, measured_wrench: np.ndarray, omega_bar: np.ndarray, dt: float) -> np.ndarray:
+        """F_active = Omega-bar (F_d + k_pf (F_d - F) + k_if int (F_d - F)) of eq. 4.16, with the
+        integrator running only in contact and away from the impact transient (no windup)."""
+        c, axes = self.config, self.axes
+        wrench_d = np.asarray(force.wrench, dtype=float)[axes]
+        measured = measured_wrench[axes]
+        f_err = wrench_d - measured
+        sel_measured = omega_bar.dot(measured)
+        in_contact = math.sqrt(sel_measured.dot(sel_measured)) > c.contact_threshold
+        if in_contact and float(np.abs(omega_bar.dot(f_err)).max()) < c.force_integral_limit:
+            self.force_integral[axes] = np.clip(self.force_integral[axes] + c.force_ki * dt * f_err, -c.force_integral_limit, c.force_integral_limit)
+        return omega_bar.dot(wrench_d + c.force_kp * f_err + self.force_integral[axes])
+
+    def _task_inverse(self, lambda_inv: np.ndarray, jac: np.ndarray, ainv: np.ndarray) -> np.ndarray:
+        """Lambda from Lambda^-1 (eq. 3.40) as :func:`task_inertia` computes it, fast when regular."""
+        c = self.config
+        lam = _fast_inverse(lambda_inv)
+        trace = float(self._diagonal[len(lam)].dot(lam.reshape(-1)))
+        if c.inertia_inverse == "plain":
+            if not math.isfinite(trace):
+                raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
+            return lam
+        if 0.0 < trace < 1.0 / c.inverse_floor:
+            return lam
+        return task_inertia(jac, ainv, "robust", c.inverse_floor)[0]
+
     def compute(
         self,
         state: ModelState,
@@ -443,7 +520,10 @@ class OperationalSpaceController:
         null_torque: np.ndarray | None = None,
         dt: float = 0.001,
     ) -> ControlOutput:
-        """Joint torques for one control step.
+        """Joint torques for one control step (lean path; see :meth:`compute_reference`).
+
+        Gamma = J^T Lambda (F* - Jdot qdot - J A^-1 Gamma_0) + J^T F_active + Gamma_0 + b + g,
+        which is J^T F + N^T Gamma_0 (eq. 3.41, 3.44) with Jbar^T = Lambda J A^-1.
 
         Args:
             state: model quantities at the current (q, qdot).
@@ -454,71 +534,116 @@ class OperationalSpaceController:
             null_torque: Gamma_0 additions (n,), e.g. obstacle torques of eq. 4.6; projected by N^T.
             dt: control period (s), for the force integrator.
         """
+        if not self._lean:
+            return self.compute_reference(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
         c = self.config
         if self._position_only:
+            jac = state.jacobian[:3]
             err = state.position - target.position
-            vel_err = state.twist[:3] - target.velocity[:3]
-            jac_full, jdqd_full = state.jacobian[:3], state.jdot_qdot[:3]
-            f_star_full = target.acceleration[:3] - self.kv[:3] * vel_err - self.kp[:3] * err
+            drive = target.acceleration[:3] - self._kv_k * (state.twist[:3] - target.velocity[:3]) - self._kp_k * err
+            jdqd = state.jdot_qdot[:3]
+            k = 3
         else:
-            err, jac_full, jdqd_full = self.task_error(state, target)
-            if c.orientation_error == "euler_zxz":
-                vel_err = jac_full @ state.qd - target.velocity
-            else:
-                vel_err = state.twist - target.velocity
-            f_star_full = motion_command(err, vel_err, target.acceleration, self.kp, self.kv)
-        if extra_f_star is not None:
-            f_star_full = f_star_full + extra_f_star[: f_star_full.shape[0]]
-        axes = self.axes
-        if self._position_only or self._all_axes:
-            jac, f_star, jdqd = jac_full, f_star_full, jdqd_full
-        else:
-            jac, f_star, jdqd = jac_full[axes], f_star_full[axes], jdqd_full[axes]
-        lam, _ = task_inertia(jac, state.mass_matrix_inv, c.inertia_inverse, c.inverse_floor)
-        # Unified motion and force (eq. 4.15-4.16): Omega selects motion, Omega-bar force.
-        active_force = None
+            jac = state.jacobian
+            err = np.empty(6)
+            err[:3] = state.position - target.position
+            err[3:] = pin.log3(state.rotation.dot(target.rotation.T))
+            drive = target.acceleration - self._kv_k * (state.twist - target.velocity) - self._kp_k * err
+            jdqd = state.jdot_qdot
+            k = 6
+        ainv = state.mass_matrix_inv
+        jai = jac.dot(ainv)  # J A^-1, reused for Lambda and the null-space projection
+        lam = self._task_inverse(jai.dot(jac.T), jac, ainv)
+        active = None
         if force is not None:
+            if measured_wrench is None:
+                raise InputError("measured_wrench is required with a force target")
+            omega, omega_bar = self._selection(force)
+            drive = omega.dot(drive)
+            if c.force_kv:
+                drive = drive - c.force_kv * omega_bar.dot(state.twist[:k])
+            active = self._force_servo(force, measured_wrench, omega_bar, dt)
+        if extra_f_star is not None:
+            drive = drive + extra_f_star[:k]
+        f_star = drive
+        if c.compensate_coriolis:
+            drive = drive - jdqd
+            bias = state.coriolis + state.gravity
+        else:
+            bias = state.gravity
+        n = state.qd.shape[0]
+        if k < n or null_torque is not None:
+            gamma0 = singularity_escape_torque(state.q, state.qd, state.mass_matrix, c.singularity_gain, c.singularity_threshold, c.null_space_dissipation)
+            if null_torque is not None:
+                gamma0 = gamma0 + null_torque
+            drive = drive - jai.dot(gamma0)
+            if c.compensate_null_space_bias:
+                tail = gamma0 + bias
+            else:
+                drive = drive + jai.dot(bias)
+                tail = gamma0
+        else:
+            gamma0 = np.zeros(n)
+            tail = bias
+        task_force = lam.dot(drive)
+        if active is not None:
+            task_force = task_force + active
+        torque = jac.T.dot(task_force) + tail
+        if k == 3:
+            err = np.concatenate((err, np.zeros(3)))
+        return ControlOutput(torque, f_star, gamma0, lam, err)
+
+    def compute_reference(
+        self,
+        state: ModelState,
+        target: MotionTarget,
+        force: ForceTarget | None = None,
+        measured_wrench: np.ndarray | None = None,
+        extra_f_star: np.ndarray | None = None,
+        null_torque: np.ndarray | None = None,
+        dt: float = 0.001,
+    ) -> ControlOutput:
+        """The same law as :meth:`compute`, equation by equation, for any axes and both
+        orientation errors: F* (eq. 4.1), Lambda (3.40), Omega/Omega-bar (4.15-4.16), decoupling
+        (3.44), N^T Gamma_0 (3.41, 4.3)."""
+        c = self.config
+        axes = self.axes
+        err, jac_full, jdqd_full = self.task_error(state, target)
+        vel_err = jac_full @ state.qd - target.velocity
+        f_motion = motion_command(err, vel_err, target.acceleration, self.kp, self.kv)[axes]
+        jac, jdqd = jac_full[axes], jdqd_full[axes]
+        extra = np.zeros(len(axes)) if extra_f_star is None else np.asarray(extra_f_star)[axes]
+        lam, _ = task_inertia(jac, state.mass_matrix_inv, c.inertia_inverse, c.inverse_floor)
+        f_active = np.zeros(len(axes))
+        if force is None:
+            f_star = f_motion + extra
+        else:
             if measured_wrench is None:
                 raise InputError("measured_wrench is required with a force target")
             omega, omega_bar = selection_matrices(force.task_rotation, force.force_axes, force.moment_axes)
             omega, omega_bar = omega[np.ix_(axes, axes)], omega_bar[np.ix_(axes, axes)]
-            f_star = omega @ f_star
-            f_err = (np.asarray(force.wrench) - measured_wrench)[axes]
-            in_contact = float(np.linalg.norm(omega_bar @ measured_wrench[axes])) > c.contact_threshold
-            if in_contact and float(np.abs(omega_bar @ f_err).max()) < c.force_integral_limit:
-                # Conditional integration: not during the impact transient (no windup).
-                self.force_integral[axes] = np.clip(
-                    self.force_integral[axes] + c.force_ki * f_err * dt, -c.force_integral_limit, c.force_integral_limit
-                )
-            f_servo = omega_bar @ (np.asarray(force.wrench)[axes] + c.force_kp * f_err + self.force_integral[axes])
-            damping = -c.force_kv * (omega_bar @ state.twist[axes])
-            if extra_f_star is not None:  # approach damping acts on the force axes too
-                damping = damping + omega_bar @ extra_f_star[axes]
-            active_force = f_servo + lam @ damping
-        # Decoupling (eq. 3.44); bias terms through the task or the whole joint space.
-        f_task = lam @ (f_star - jdqd if c.compensate_coriolis else f_star)
-        if force is not None:
-            f_task = f_task + active_force
+            # Motion on Omega; on Omega-bar only the damping (eq. 4.18) and -k_vf Xdot act through Lambda.
+            f_star = omega @ f_motion + extra - c.force_kv * (omega_bar @ (jac @ state.qd))
+            f_active = self._force_servo(force, measured_wrench, omega_bar, dt)
+        bias_terms = state.coriolis + state.gravity if c.compensate_coriolis else state.gravity
+        task_accel = f_star - jdqd if c.compensate_coriolis else f_star
+        f_task = lam @ task_accel + f_active  # F = Lambda F* + mu + p (eq. 3.44), mu and p via the bias below
         torque = jac.T @ f_task
-        bias = state.coriolis + state.gravity if c.compensate_coriolis else state.gravity
-        need_projector = len(axes) < state.qd.shape[0] or null_torque is not None
-        gamma0 = np.zeros(state.qd.shape[0])
-        if need_projector:
-            gamma0 = singularity_escape_torque(
-                state.q, state.qd, state.mass_matrix, c.singularity_gain, c.singularity_threshold, c.null_space_dissipation
-            )
+        n = state.qd.shape[0]
+        gamma0 = np.zeros(n)
+        if len(axes) < n or null_torque is not None:
+            gamma0 = singularity_escape_torque(state.q, state.qd, state.mass_matrix, c.singularity_gain, c.singularity_threshold, c.null_space_dissipation)
             if null_torque is not None:
                 gamma0 = gamma0 + null_torque
-            # N^T Gamma_0 = Gamma_0 - J^T Jbar^T Gamma_0 with Jbar^T = Lambda J A^-1 (eq. 3.41).
-            ainv = state.mass_matrix_inv
-            torque = torque + gamma0 - jac.T @ (lam @ (jac @ (ainv @ gamma0)))
-            # N^T bias + J^T Jbar^T bias = bias: full compensation, or the task part only.
-            if c.compensate_null_space_bias:
-                torque = torque + bias
-            else:
-                torque = torque + jac.T @ (lam @ (jac @ (ainv @ bias)))
+            jbar = dynamically_consistent_inverse(jac, state.mass_matrix_inv, lam)
+            n_t = null_space_projector(jac, jbar)
+            torque = torque + n_t @ gamma0
+            # J^T Jbar^T (b + g) + N^T (b + g) = b + g: full compensation, or the task part only.
+            torque = torque + (bias_terms if c.compensate_null_space_bias else jac.T @ (jbar.T @ bias_terms))
         else:
-            torque = torque + bias
-        if self._position_only:
-            err = np.concatenate((err, np.zeros(3)))
-        return ControlOutput(torque, f_star, f_task, gamma0, lam, err)
+            torque = torque + bias_terms
+        if len(axes) < 6:
+            full = np.zeros(6)
+            full[axes] = err[axes]
+            err = full
+        return ControlOutput(torque, f_star, gamma0, lam, err)

@@ -1,0 +1,162 @@
+"""The thesis controller (chapter 4) as policies on the environments' own action space.
+
+A thesis policy plays the analytic OSC as the thesis ran it: zero set-point offsets (the
+reference itself), fixed gains, and for Polishing the approach damping of eq. 4.18-4.19. The
+variant's ``env_kwargs`` choose the controller laws the thesis compares (no null-space torque vs
+eq. 4.3, avoidance off vs on). Gains are in physical units and mapped onto the env's action
+scaling by :func:`thesis_action`; see README, "Baselines", for how they were chosen.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from js10_env.errors import ConfigError
+
+
+def thesis_action(env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0) -> np.ndarray:
+    """The env action for zero offsets, stiffness ``kp`` (1/s^2) on every motion axis, damping
+    ratio ``damping_ratio``, and for Polishing the eq. 4.19 gain ``kd_approach`` and the
+    after-impact gain ``kd_contact`` (1/s). Values outside the env's ranges raise ConfigError."""
+    u = env.unwrapped
+    a = np.zeros(u.action_space.shape, dtype=np.float32)
+    if u.action_mode == "fixed_gains":
+        return a
+    lo, hi = u.log_k
+    if not math.exp(lo) <= kp <= math.exp(hi):
+        raise ConfigError(f"kp must be within the env's stiffness_range {math.exp(lo):g}..{math.exp(hi):g}, got {kp!r}")
+    zlo, zhi = u.zeta_range
+    if not zlo <= damping_ratio <= zhi:
+        raise ConfigError(f"damping_ratio must be within {zlo:g}..{zhi:g}, got {damping_ratio!r}")
+    k = u.n_offsets
+    a[k : 2 * k] = 2.0 * (math.log(kp) - lo) / (hi - lo) - 1.0
+    a[2 * k] = 2.0 * (damping_ratio - zlo) / (zhi - zlo) - 1.0
+    if u.is_polishing:
+        for name, value in (("kd_approach", kd_approach), ("kd_contact", kd_contact)):
+            if not 0.0 <= value <= u.kd_max:
+                raise ConfigError(f"{name} must be within 0..{u.kd_max:g} (the env's kd_max), got {value!r}")
+        a[2 * k + 2] = 2.0 * kd_approach / u.kd_max - 1.0
+        a[2 * k + 3] = 2.0 * kd_contact / u.kd_max - 1.0
+    return np.clip(a, -1.0, 1.0)
+
+
+class ThesisPolicy:
+    """A fixed-gain thesis controller with Stable-Baselines3's ``predict`` signature."""
+
+    def __init__(self, env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0) -> None:
+        self.action = thesis_action(env, kp, damping_ratio, kd_approach, kd_contact)
+        self.observation_space = env.observation_space
+        self.action_space = env.action_space
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        obs = np.asarray(observation)
+        if obs.ndim == 2:  # a batch from a vector env
+            return np.tile(self.action, (obs.shape[0], 1)), None
+        return self.action.copy(), None
+
+
+@dataclass(frozen=True)
+class BaselineVariant:
+    """One thesis experiment: the env it runs on, its controller options and its gains."""
+
+    name: str
+    env_id: str
+    env_kwargs: dict[str, Any]
+    description: str
+    thesis_figure: str
+    gains: dict[str, float] = field(default_factory=dict)
+    """kp, damping_ratio, kd_approach, kd_contact as for :func:`thesis_action`."""
+
+    def make_policy(self, env: gym.Env) -> ThesisPolicy:
+        return ThesisPolicy(env, **self.gains)
+
+
+# Provisional gains, to be replaced by the sweep of benchmarks/tune_baselines.py.
+_FREE_KP = 2500.0
+_SINGULAR_KP = 400.0
+_POLISH_KP = 1600.0
+_KD_IMPACT = 60.0
+_KD_APPROACH = 60.0
+
+_VARIANTS = (
+    BaselineVariant(
+        "freemotion-3dof", "JS10/FreeMotion-v0", {"task_dof": 3}, "3 position axes, circle r = 0.2 m (eq. 4.1)", "Fig. 5.1-5.5", {"kp": _FREE_KP}
+    ),
+    BaselineVariant(
+        "freemotion-6dof", "JS10/FreeMotion-v0", {"task_dof": 6}, "6 axes, orientation held, circle r = 0.3 m", "Fig. 5.6-5.7", {"kp": _FREE_KP}
+    ),
+    BaselineVariant(
+        "singular-plain",
+        "JS10/SingularApproach-v0",
+        {"osc": {"null_space_dissipation": 0.0, "singularity_gain": 0.0, "inertia_inverse": "plain"}},
+        "motion law only: no null-space torque, plain Lambda inverse",
+        "Fig. 5.8-5.10",
+        {"kp": _SINGULAR_KP},
+    ),
+    BaselineVariant(
+        "singular-dissipation",
+        "JS10/SingularApproach-v0",
+        {"osc": {"null_space_dissipation": 10.0, "singularity_gain": 0.0, "inertia_inverse": "plain"}},
+        "eq. 4.3 with the dissipative term only (no escape potential), plain inverse",
+        "Fig. 5.11-5.14 (ablation)",
+        {"kp": _SINGULAR_KP},
+    ),
+    BaselineVariant(
+        "singular-escape",
+        "JS10/SingularApproach-v0",
+        {"osc": {"null_space_dissipation": 10.0, "singularity_gain": 200.0, "inertia_inverse": "plain"}},
+        "eq. 4.3-4.4: dissipation plus the escape potential, plain inverse",
+        "Fig. 5.11-5.14",
+        {"kp": _SINGULAR_KP},
+    ),
+    BaselineVariant(
+        "obstacle-off", "JS10/ObstacleCircling-v0", {"obstacle_avoidance": False}, "circle, no potential field", "Fig. 5.15", {"kp": _FREE_KP}
+    ),
+    BaselineVariant(
+        "obstacle-on", "JS10/ObstacleCircling-v0", {"obstacle_avoidance": True}, "circle, link potential fields (eq. 4.5-4.7)", "Fig. 5.16", {"kp": _FREE_KP}
+    ),
+    BaselineVariant(
+        "polishing-no-damping", "JS10/Polishing-v0", {}, "no approach damping (case 1)", "Fig. 5.17", {"kp": _POLISH_KP}
+    ),
+    BaselineVariant(
+        "polishing-impact-damping",
+        "JS10/Polishing-v0",
+        {},
+        "damping Kd switched on when the F/T sensor detects the impact (case 2, eq. 4.18)",
+        "Fig. 5.18",
+        {"kp": _POLISH_KP, "kd_contact": _KD_IMPACT},
+    ),
+    BaselineVariant(
+        "polishing-eq4.19",
+        "JS10/Polishing-v0",
+        {},
+        "damping growing as the tool nears the workpiece (case 3, eq. 4.19)",
+        "Fig. 5.19-5.23",
+        {"kp": _POLISH_KP, "kd_approach": _KD_APPROACH},
+    ),
+)
+
+BASELINES: dict[str, BaselineVariant] = {v.name: v for v in _VARIANTS}
+
+
+def variants_for(env_id: str) -> list[BaselineVariant]:
+    """The baseline variants that run on ``env_id`` (empty if none)."""
+    return [v for v in _VARIANTS if v.env_id == env_id]
+
+
+def get_variant(name: str) -> BaselineVariant:
+    """The variant called ``name``; raises ConfigError listing the known names."""
+    if name not in BASELINES:
+        raise ConfigError(f"baseline variant {name!r} is unknown; known: {sorted(BASELINES)}")
+    return BASELINES[name]
