@@ -28,13 +28,13 @@ def thesis_action(env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approa
     if u.action_mode == "fixed_gains":
         return a
     lo, hi = u.log_k
-    if not math.exp(lo) <= kp <= math.exp(hi):
+    if not math.exp(lo) * (1 - 1e-9) <= kp <= math.exp(hi) * (1 + 1e-9):
         raise ConfigError(f"kp must be within the env's stiffness_range {math.exp(lo):g}..{math.exp(hi):g}, got {kp!r}")
     zlo, zhi = u.zeta_range
     if not zlo <= damping_ratio <= zhi:
         raise ConfigError(f"damping_ratio must be within {zlo:g}..{zhi:g}, got {damping_ratio!r}")
     k = u.n_offsets
-    a[k : 2 * k] = 2.0 * (math.log(kp) - lo) / (hi - lo) - 1.0
+    a[k : 2 * k] = min(max(2.0 * (math.log(kp) - lo) / (hi - lo) - 1.0, -1.0), 1.0)
     a[2 * k] = 2.0 * (damping_ratio - zlo) / (zhi - zlo) - 1.0
     if u.is_polishing:
         for name, value in (("kd_approach", kd_approach), ("kd_contact", kd_contact)):

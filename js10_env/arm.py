@@ -31,6 +31,8 @@ LINK_NAMES: tuple[str, ...] = tuple(f"link{i}" for i in range(1, 7))
 TOOL_TIP_SITE = "tool_tip"
 FLANGE_SITE = "flange"
 FT_SITE = "ft_sensor"
+PAD_CENTER_SITE = "pad_center"
+"""Centre of the spherical polishing pad: the operational point of force-controlled contact."""
 
 
 @dataclass(frozen=True)
@@ -300,6 +302,7 @@ def _tool_xml(tool: ToolSpec, payload_error: float) -> str:
             <geom name="tool_shaft" type="capsule" fromto="0 0 0.01 0 0 {t_len - 0.01:.17g}" size="{tool.shaft_radius:.17g}" rgba="0.8 0.8 0.82 1" {col}/>
             <geom name="tool_pad" type="sphere" pos="0 0 {pad_z - s_len:.17g}" size="{tool.pad_radius:.17g}" rgba="0.2 0.4 0.9 1" condim="3" {col}/>
             <site name="{TOOL_TIP_SITE}" pos="0 0 {tool.tip_offset - s_len:.17g}" size="0.006" rgba="1 0 0 1"/>
+            <site name="{PAD_CENTER_SITE}" pos="0 0 {pad_z - s_len:.17g}" size="0.004" rgba="1 0.5 0 1"/>
             {payload}
           </body>
         </body>"""

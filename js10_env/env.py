@@ -93,6 +93,9 @@ class JS10Env(gym.Env):
             dict of its fields (e.g. ``{"null_space_dissipation": 0.0}``).
         obstacle_avoidance: apply the potential field of eq. 4.5-4.7 (ObstacleCircling).
         obstacle_gain / obstacle_influence: k_o and f(X_o) of eq. 4.7.
+        impact_detect_force: measured F/T normal force (N) that detects the impact and switches on
+            the after-impact damping (eq. 4.18); above the F/T noise and the tool's inertial
+            reading during the approach (about 4 N at the start), far below an impact.
         force_safety_limit: true contact force that ends the episode (N).
         terminate_on_collision: end the episode when the arm touches anything but the workpiece.
         record_trace: keep per-physics-step time series of the episode in :attr:`trace` (figures).
@@ -122,6 +125,7 @@ class JS10Env(gym.Env):
         obstacle_avoidance: bool = True,
         obstacle_gain: float = 2e-4,
         obstacle_influence: float = 0.08,
+        impact_detect_force: float = 10.0,
         force_safety_limit: float = 3000.0,
         terminate_on_collision: bool = True,
         record_trace: bool = False,
@@ -148,6 +152,7 @@ class JS10Env(gym.Env):
             ("approach_threshold", approach_threshold),
             ("max_force_offset", max_force_offset),
             ("force_safety_limit", force_safety_limit),
+            ("impact_detect_force", impact_detect_force),
         ):
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be finite and > 0, got {value!r}")
@@ -171,13 +176,13 @@ class JS10Env(gym.Env):
         self.obstacle_influence = obstacle_influence
         self.force_safety_limit = force_safety_limit
         self.terminate_on_collision = terminate_on_collision
-        self.impact_detect_force = 3.0
+        self.impact_detect_force = impact_detect_force
         self.render_mode = render_mode
         self.width, self.height = width, height
 
         spec = ArmSpec.js10(d1=d1)
         effects = plant_effects if plant_effects is not None else (PlantEffects.exact() if exact_plant else PlantEffects())
-        self.plant = Plant(spec, effects, scene=self.task.scene_xml())
+        self.plant = Plant(spec, effects, scene=self.task.scene_xml(), surface_friction=self.task.surface_friction())
         self.model = AnalyticModel(spec, frame=self.task.frame)
         self.physics_dt = self.plant.timestep
         self.dt = self.physics_dt * frame_skip
@@ -384,7 +389,7 @@ class JS10Env(gym.Env):
         each one, the reference advances at each one, and the metrics' inputs are recorded at
         each one (returned as one :class:`PhysicsBatch`)."""
         plant, task, model, ctrl = self.plant, self.task, self.model, self.controller
-        m, d = plant.model, plant.data
+        d = plant.data
         dt, n_steps = self.physics_dt, self.frame_skip
         t0 = self.physics_step_count * dt
         times = t0 + dt * np.arange(n_steps)
@@ -439,7 +444,7 @@ class JS10Env(gym.Env):
                 ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
             if trace:
                 self._trace_physics_step(times[i], state, ref_pos[i], out)
-            mujoco.mj_step(m, d)
+            plant.advance()
             self.physics_step_count += 1
             done = i + 1
             qv = float(d.qvel.dot(d.qvel))
@@ -449,7 +454,7 @@ class JS10Env(gym.Env):
                 done = i  # this step's outcome is not a valid measurement
                 break
             if polishing:
-                normal[i] = self._workpiece_normal_force()
+                normal[i] = self.normal_force = self._workpiece_normal_force()
             if d.ncon:
                 touch[i], reason = self._contact_check()
                 if reason:
@@ -480,8 +485,6 @@ class JS10Env(gym.Env):
             obstacle_contact=touch[:done],
         )
         self.last_torque = torques[done - 1].copy()
-        if polishing:
-            self.normal_force = float(normal[done - 1])
         return batch, terminated
 
     def _obstacle_torque(self, state: Any) -> np.ndarray:

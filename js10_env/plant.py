@@ -2,11 +2,43 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 
 from js10_env.arm import FT_SITE, JOINT_NAMES, TOOL_TIP_SITE, ArmSpec, PlantEffects, build_mjcf
-from js10_env.errors import InputError
+from js10_env.errors import ConfigError, InputError
+
+
+@dataclass(frozen=True)
+class SurfaceFriction:
+    """Regularized Coulomb friction between the tool pad and a frictionless (condim 1) surface,
+    applied by the plant: F_t = -mu f_n v_t / sqrt(|v_t|^2 + v_s^2) at the contact point.
+
+    Why not MuJoCo's own contact friction: a rigidly held pad sliding under MuJoCo's soft
+    friction chatters (the normal force alternates between 0 and about 25 N at 60-80 Hz instead
+    of resting at the commanded 5 N). The same happens with a sphere on two slide joints and no
+    arm at all, for every integrator, both friction cones, solref 0.002-0.02, impratio
+    0.01-100 and noslip iterations, so it is a property of the soft friction model at this
+    mass-to-load ratio, not of the controller. This friction uses the normal force of the
+    previous step (explicit) and is felt by the F/T sensor (it is a body force on the tool).
+    """
+
+    geom: str
+    """The surface geom (its contacts with the pad get the friction)."""
+    pad_geom: str = "tool_pad"
+    mu: float = 0.3
+    """Coulomb coefficient (polishing pad on a machined metal surface)."""
+    slip_velocity: float = 0.005
+    """Regularization v_s (m/s): below it friction grows linearly with the slip speed."""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mu) and 0 <= self.mu <= 2):
+            raise ConfigError(f"mu must be in [0, 2], got {self.mu!r}")
+        if not (math.isfinite(self.slip_velocity) and self.slip_velocity > 0):
+            raise ConfigError(f"slip_velocity must be > 0 m/s, got {self.slip_velocity!r}")
 
 
 class Plant:
@@ -18,9 +50,17 @@ class Plant:
             ``PlantEffects.exact()`` gives the plant equal to the analytic model.
         scene: extra MJCF in the world body (workpiece, obstacle, markers).
         timestep: physics step (s).
+        surface_friction: Coulomb friction of the pad on a frictionless surface geom of ``scene``.
     """
 
-    def __init__(self, spec: ArmSpec, effects: PlantEffects | None = None, scene: str = "", timestep: float = 0.001) -> None:
+    def __init__(
+        self,
+        spec: ArmSpec,
+        effects: PlantEffects | None = None,
+        scene: str = "",
+        timestep: float = 0.001,
+        surface_friction: SurfaceFriction | None = None,
+    ) -> None:
         self.spec = spec
         self.effects = effects if effects is not None else PlantEffects()
         self.xml = build_mjcf(spec, self.effects, scene=scene, timestep=timestep)
@@ -36,6 +76,14 @@ class Plant:
             self._force_adr = self.model.sensor("ft_force").adr[0]
             self._torque_adr = self.model.sensor("ft_torque").adr[0]
         self.torque_limit = np.array(spec.torque_limit)
+        self.surface_friction = surface_friction
+        if surface_friction is not None:
+            self._friction_geoms = (self.model.geom(surface_friction.geom).id, self.model.geom(surface_friction.pad_geom).id)
+            self._pad_body = int(self.model.geom_bodyid[self._friction_geoms[1]])
+            self._contact_force = np.zeros(6)
+            self._contact_frame = np.zeros(9)
+            self._velocity = np.zeros(6)
+            self._friction_applied = False
         self.arm_geoms = {
             i for i in range(self.model.ngeom) if int(self.model.geom_bodyid[i]) != 0 and int(self.model.geom_contype[i]) & 1
         }
@@ -43,6 +91,8 @@ class Plant:
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Set the joint state and recompute derived quantities."""
         mujoco.mj_resetData(self.model, self.data)
+        if self.surface_friction is not None:
+            self._friction_applied = False
         self.data.qpos[:] = q
         self.data.qvel[:] = 0.0 if qd is None else qd
         mujoco.mj_forward(self.model, self.data)
@@ -58,7 +108,46 @@ class Plant:
     def step(self, torque: np.ndarray) -> None:
         """One physics step with joint torques clipped to the actuator limits."""
         np.clip(torque, -self.torque_limit, self.torque_limit, out=self.data.ctrl)
+        self.advance()
+
+    def advance(self) -> None:
+        """One physics step with the present ``data.ctrl`` (and the surface friction, if any)."""
+        if self.surface_friction is not None:
+            self._apply_surface_friction()
         mujoco.mj_step(self.model, self.data)
+
+    def _apply_surface_friction(self) -> None:
+        """Set the pad body's xfrc_applied to the regularized Coulomb friction of its contacts."""
+        m, d = self.model, self.data
+        body = self._pad_body
+        if self._friction_applied:
+            d.xfrc_applied[body] = 0.0
+            self._friction_applied = False
+        if not d.ncon:
+            return
+        sf = self.surface_friction
+        surface, pad = self._friction_geoms
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if not ((g1 == surface and g2 == pad) or (g1 == pad and g2 == surface)):
+                continue
+            mujoco.mj_contactForce(m, d, i, self._contact_force)
+            normal_force = float(self._contact_force[0])
+            if normal_force <= 0.0:
+                continue
+            point = con.pos.copy()
+            normal = con.frame[:3].copy()
+            # Velocity of the pad's material point at the contact (world frame, linear part).
+            mujoco.mj_objectVelocity(m, d, int(mujoco.mjtObj.mjOBJ_BODY), body, self._velocity, 0)  # at the body's COM
+            omega, v_com = self._velocity[:3], self._velocity[3:]
+            v_point = v_com + np.cross(omega, point - d.xipos[body])
+            v_t = v_point - normal * float(normal.dot(v_point))
+            speed = math.sqrt(float(v_t.dot(v_t)) + sf.slip_velocity**2)
+            force = -sf.mu * normal_force * v_t / speed
+            d.xfrc_applied[body, :3] += force
+            d.xfrc_applied[body, 3:] += np.cross(point - d.xipos[body], force)
+            self._friction_applied = True
 
     def ft_wrench_world(self) -> np.ndarray:
         """Noise-free F/T reading as the wrench the tool applies to the sensor's outside

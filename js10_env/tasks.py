@@ -15,6 +15,7 @@ import numpy as np
 from js10_env.arm import FLANGE_SITE, TOOL_TIP_SITE
 from js10_env.control.osc import SphereObstacle
 from js10_env.errors import ConfigError
+from js10_env.plant import SurfaceFriction
 
 R_TOOL_DOWN = np.diag([-1.0, 1.0, -1.0])
 """Tool pointing straight down (q5 = +90 deg family), the polishing orientation."""
@@ -134,6 +135,10 @@ class Task:
     # --- scene and episode
     def scene_xml(self) -> str:
         return ""
+
+    def surface_friction(self) -> SurfaceFriction | None:
+        """Friction the plant applies between the pad and a workpiece (None: no workpiece)."""
+        return None
 
     def reset(self, rng: np.random.Generator) -> None:
         """Draw this episode's setting (or the thesis's exact one)."""
@@ -426,6 +431,8 @@ class PolishingTask(Task):
     duration = 6.0
     thesis_figure = "Fig. 5.17-5.23"
     impact_window = 0.2
+    rebound_delay = 0.01
+    """The rebound peak is the largest normal force 10-200 ms after first contact."""
     contact_force_threshold = 0.5
 
     def __init__(self, thesis_setting: bool = False, force_setpoint: float = -5.0, approach_height: float = 0.3) -> None:
@@ -435,6 +442,7 @@ class PolishingTask(Task):
         if not (0.02 <= approach_height <= 0.5):
             raise ConfigError(f"approach_height must be in [0.02, 0.5] m, got {approach_height!r}")
         self.rotation = R_TOOL_DOWN
+        self.friction = 0.3
         self.force_setpoint = force_setpoint
         self.approach_height = approach_height
         self.nominal_surface = 0.5
@@ -449,9 +457,13 @@ class PolishingTask(Task):
         return (
             '<body name="workpiece" mocap="true" pos="0.85 0 0.45">'
             '<geom name="workpiece" type="box" size="0.25 0.25 0.05" rgba="0.55 0.5 0.45 1" '
-            'contype="0" conaffinity="1" friction="0.3 0.005 0.0001" solref="0.002 1" solimp="0.95 0.99 0.001 0.5 2"/>'
+            'contype="0" conaffinity="1" condim="1" priority="1" solref="0.005 1" solimp="0.95 0.99 0.001 0.5 2"/>'
             "</body>"
         )
+
+    def surface_friction(self) -> SurfaceFriction | None:
+        # Frictionless in MuJoCo's solver (condim 1); the plant applies Coulomb friction (mu 0.3).
+        return SurfaceFriction("workpiece", mu=self.friction)
 
     def reset(self, rng: np.random.Generator) -> None:
         if self.thesis_setting:
@@ -477,6 +489,7 @@ class PolishingTask(Task):
         super().reset_metrics()
         self.first_contact = math.inf
         self.impact_peak = 0.0
+        self.rebound_peak = 0.0
         self.sq_force_err = 0.0
         self.n_force = 0
         self.n_lost = 0
@@ -499,6 +512,9 @@ class PolishingTask(Task):
         window = after & (t - self.first_contact <= self.impact_window)
         if window.any():
             self.impact_peak = max(self.impact_peak, float(fn[window].max()))
+            rebound = window & (t - self.first_contact > self.rebound_delay)
+            if rebound.any():
+                self.rebound_peak = max(self.rebound_peak, float(fn[rebound].max()))
         held = after & ~window
         err = fn[held] - abs(self.force_setpoint)
         self.sq_force_err += float(err.dot(err))
@@ -532,7 +548,8 @@ class PolishingTask(Task):
         contact = not math.isinf(self.first_contact)
         n_f = max(self.n_force, 1)
         return {
-            "impact_peak_N": self.impact_peak,
+            "impact_peak_N": self.impact_peak if contact else math.nan,
+            "rebound_peak_N": self.rebound_peak if contact else math.nan,
             "peak_force_N": self.peak_force,
             "force_rmse_N": math.sqrt(self.sq_force_err / n_f) if self.n_force else math.nan,
             "path_rmse_mm": 1e3 * math.sqrt(self.sq_path_err / self.n_path) if self.n_path else math.nan,

@@ -43,6 +43,7 @@
             <geom name="tool_shaft" type="capsule" fromto="0 0 0.01 0 0 0.080000000000000002" size="0.017999999999999999" rgba="0.8 0.8 0.82 1" contype="1" conaffinity="0" group="1"/>
             <geom name="tool_pad" type="sphere" pos="0 0 0.10500000000000001" size="0.014999999999999999" rgba="0.2 0.4 0.9 1" condim="3" contype="1" conaffinity="0" group="1"/>
             <site name="tool_tip" pos="0 0 0.12" size="0.006" rgba="1 0 0 1"/>
+            <site name="pad_center" pos="0 0 0.10500000000000001" size="0.004" rgba="1 0.5 0 1"/>
             
           </body>
         </body>                            </body>
