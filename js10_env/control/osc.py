@@ -321,10 +321,6 @@ class OSCConfig:
     clamped to it."""
     contact_threshold: float = 1.0
     """Measured normal force (N) above which the tool is taken to be in contact."""
-    contact_feedforward: bool = False
-    """Beyond the thesis: add Omega times the measured contact wrench to F, so that the motion
-    axes do not feel the contact (friction, mainly). Without it, friction enters the
-    force-controlled axis through the off-diagonal terms of Lambda^-1 and a sliding tool bounces."""
 
     def __post_init__(self) -> None:
         axes = tuple(self.task_axes)
@@ -567,8 +563,6 @@ class OperationalSpaceController:
             if c.force_kv:
                 drive = drive - c.force_kv * omega_bar.dot(state.twist[:k])
             active = self._force_servo(force, measured_wrench, omega_bar, dt)
-            if c.contact_feedforward:
-                active = active + omega.dot(measured_wrench[:k])
         if extra_f_star is not None:
             drive = drive + extra_f_star[:k]
         f_star = drive
@@ -631,8 +625,6 @@ class OperationalSpaceController:
             # Motion on Omega; on Omega-bar only the damping (eq. 4.18) and -k_vf Xdot act through Lambda.
             f_star = omega @ f_motion + extra - c.force_kv * (omega_bar @ (jac @ state.qd))
             f_active = self._force_servo(force, measured_wrench, omega_bar, dt)
-            if c.contact_feedforward:  # the motion axes carry the measured contact wrench themselves
-                f_active = f_active + omega @ np.asarray(measured_wrench)[axes]
         bias_terms = state.coriolis + state.gravity if c.compensate_coriolis else state.gravity
         task_accel = f_star - jdqd if c.compensate_coriolis else f_star
         f_task = lam @ task_accel + f_active  # F = Lambda F* + mu + p (eq. 3.44), mu and p via the bias below
