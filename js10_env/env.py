@@ -14,7 +14,7 @@ Polishing, nothing else: the gains and Kd come from the constructor). See README
 from __future__ import annotations
 
 import math
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -58,16 +58,46 @@ OBS_LAYOUT: dict[str, tuple[int, int]] = {
     "episode_phase": (52, 53),
 }
 
-# PSPs (eq. 4.5): frame, offset in that frame, sphere radius; they cover elbow, forearm, wrist and tool.
-_PSPS: tuple[tuple[str, tuple[float, float, float], float], ...] = (
-    ("link3", (0.0, 0.0, 0.0), 0.07),
-    ("link3", (0.0, -0.16, 0.0), 0.055),
-    ("link3", (0.0, -0.32, 0.0), 0.055),
-    ("link3", (0.0, -0.48, 0.0), 0.055),
-    ("link4", (0.0, 0.0, 0.06), 0.05),
-    ("link5", (0.0, 0.0, 0.0), 0.045),
-    ("tool", (0.0, 0.0, 0.045), 0.02),
-)
+@dataclass(frozen=True)
+class LinkSegment:
+    """One arm or tool collision primitive as a segment with a radius, in its body's frame: the
+    points subjected to the potential (PSPs, eq. 4.5) are the segments' points closest to the
+    obstacle, so the potential covers the links' whole surface (not a few fixed points)."""
+
+    frame: str
+    start: np.ndarray
+    end: np.ndarray
+    radius: float
+
+    def closest_offset(self, center_local: np.ndarray) -> np.ndarray:
+        """The segment point closest to a point given in the body frame."""
+        axis = self.end - self.start
+        length_sq = float(axis.dot(axis))
+        if length_sq == 0.0:
+            return self.start
+        u = min(max(float((center_local - self.start).dot(axis)) / length_sq, 0.0), 1.0)
+        return self.start + u * axis
+
+
+def link_segments(model: mujoco.MjModel, geoms: set[int]) -> list[LinkSegment]:
+    """Segments of the capsule, cylinder and sphere geoms in ``geoms`` (the arm and tool)."""
+    out = []
+    for g in sorted(geoms):
+        kind = int(model.geom_type[g])
+        size = model.geom_size[g]
+        pos = model.geom_pos[g].copy()
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+        axis = rot.reshape(3, 3)[:, 2]
+        if kind in (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)):
+            half = float(size[1])
+        elif kind == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+            half = 0.0
+        else:
+            continue
+        body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.geom_bodyid[g]))
+        out.append(LinkSegment(body, pos - half * axis, pos + half * axis, float(size[0])))
+    return out
 
 
 class JS10Env(gym.Env):
@@ -123,8 +153,8 @@ class JS10Env(gym.Env):
         max_force_offset: float = 4.0,
         osc: OSCConfig | dict[str, Any] | None = None,
         obstacle_avoidance: bool = True,
-        obstacle_gain: float = 2e-4,
-        obstacle_influence: float = 0.08,
+        obstacle_gain: float = 2e-3,
+        obstacle_influence: float = 0.15,
         impact_detect_force: float = 10.0,
         force_safety_limit: float = 3000.0,
         terminate_on_collision: bool = True,
@@ -215,6 +245,7 @@ class JS10Env(gym.Env):
         self._mocap_obstacle = m.body("obstacle").mocapid[0] if self.obstacle_geom >= 0 else -1
         self._arm_geom_mask = np.zeros(m.ngeom, dtype=bool)
         self._arm_geom_mask[list(self.plant.arm_geoms)] = True
+        self._segments = link_segments(m, self.plant.arm_geoms)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
@@ -241,11 +272,11 @@ class JS10Env(gym.Env):
         q0 = solve_ik(self.model, start, task.rotation if len(task.task_axes) == 6 else None, task.q_seed)
         self.q_start = q0.copy()
         d = self.plant.data
+        self.plant.reset(q0)  # mj_resetData also puts the mocap bodies back: place them after it
         if self._mocap_workpiece >= 0:
             d.mocap_pos[self._mocap_workpiece] = [task.center[0], task.center[1], task.surface_z - 0.05]  # type: ignore[attr-defined]
         if self._mocap_obstacle >= 0:
             d.mocap_pos[self._mocap_obstacle] = task.obstacle.center  # type: ignore[attr-defined]
-        self.plant.reset(q0)
         if self._mocap_workpiece >= 0 or self._mocap_obstacle >= 0:
             mujoco.mj_forward(self.plant.model, d)
         self.controller.reset()
@@ -487,15 +518,24 @@ class JS10Env(gym.Env):
         self.last_torque = torques[done - 1].copy()
         return batch, terminated
 
-    def _obstacle_torque(self, state: Any) -> np.ndarray:
-        obstacle = self.task.obstacle  # type: ignore[attr-defined]
+    def _psps(self, state: Any) -> tuple[list[np.ndarray], list[np.ndarray], list[float]]:
+        """World positions, translational Jacobians and radii of the PSPs: on every arm and tool
+        segment, the point closest to the obstacle's centre (eq. 4.5)."""
+        center = np.asarray(self.task.obstacle.center)  # type: ignore[attr-defined]
         points, jacs, radii = [], [], []
-        for frame, offset, radius in _PSPS:
-            p, j = self.model.point_jacobian(state.q, frame, np.array(offset))
+        for seg in self._segments:
+            origin, rot = self.model.frame_pose(state.q, seg.frame)
+            offset = seg.closest_offset(rot.T @ (center - origin))
+            p, j = self.model.point_jacobian(state.q, seg.frame, offset)
             points.append(p)
             jacs.append(j)
-            radii.append(radius)
-        torque, _ = obstacle_avoidance_torque(points, jacs, radii, state.mass_matrix_inv, obstacle, self.obstacle_gain, self.obstacle_influence)
+            radii.append(seg.radius)
+        return points, jacs, radii
+
+    def _obstacle_torque(self, state: Any) -> np.ndarray:
+        """Gamma_o of eq. 4.6 from the PSPs' potentials (eq. 4.7); projected by N^T in the OSC."""
+        points, jacs, radii = self._psps(state)
+        torque, _ = obstacle_avoidance_torque(points, jacs, radii, state.mass_matrix_inv, self.task.obstacle, self.obstacle_gain, self.obstacle_influence)  # type: ignore[attr-defined]
         return torque
 
     def _workpiece_normal_force(self) -> float:
@@ -521,12 +561,9 @@ class JS10Env(gym.Env):
         state = self.state
         obstacle = self.task.obstacle  # type: ignore[attr-defined]
         center = np.asarray(obstacle.center)
-        worst = math.inf
-        fastest = 0.0
-        for frame, offset, radius in _PSPS:
-            p, j = self.model.point_jacobian(state.q, frame, np.array(offset))
-            worst = min(worst, float(np.linalg.norm(p - center)) - obstacle.radius - radius)
-            fastest = max(fastest, float(np.linalg.norm(j.dot(state.qd))))
+        points, jacs, radii = self._psps(state)
+        worst = min(float(np.linalg.norm(p - center)) - obstacle.radius - r for p, r in zip(points, radii, strict=True))
+        fastest = max(float(np.linalg.norm(j.dot(state.qd))) for j in jacs)
         return worst - (3.0 * fastest * self.dt + 0.05) < self.obstacle_influence
 
     def _trace_physics_step(self, t: float, state: Any, reference: np.ndarray, out: Any) -> None:

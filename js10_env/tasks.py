@@ -358,7 +358,7 @@ class ObstacleCirclingTask(Task):
     def __init__(self, thesis_setting: bool = False) -> None:
         super().__init__(thesis_setting)
         self.nominal = Circle(np.array([0.85, 0.0, 0.9]), 0.2, 4.0)
-        self.nominal_obstacle = SphereObstacle((0.55, -0.28, 1.05), 0.1)
+        self.nominal_obstacle = SphereObstacle((0.84, 0.12, 0.58), 0.08)
         self.q_seed = np.radians([0.0, -30.0, 30.0, 0.0, -60.0, 0.0])
         self.circle = self.nominal
         self.obstacle = self.nominal_obstacle
@@ -366,7 +366,7 @@ class ObstacleCirclingTask(Task):
     def scene_xml(self) -> str:
         r = self.nominal_obstacle.radius
         return (
-            '<body name="obstacle" mocap="true" pos="0.55 -0.28 1.05">'
+            '<body name="obstacle" mocap="true" pos="0.84 0.12 0.58">'
             f'<geom name="obstacle" type="sphere" size="{r}" rgba="0.8 0.1 0.1 0.6" contype="0" conaffinity="1"/></body>'
         )
 

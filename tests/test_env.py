@@ -115,7 +115,7 @@ def test_instability_ends_the_episode_with_a_reason_and_finite_observation() -> 
 
 @pytest.mark.parametrize("env_id", list(js10_env.ENV_IDS))
 def test_random_actions_give_no_exception_or_nan(env_id: str) -> None:
-    steps = 20_000 if os.environ.get("JS10_LONG_TESTS") else 300
+    steps = int(os.environ.get("JS10_RANDOM_STEPS", "20000"))
     env = gym.make(env_id)
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -136,14 +136,70 @@ def test_rgb_array_rendering() -> None:
     assert frame is not None and frame.shape == (120, 160, 3) and frame.std() > 0
 
 
+@pytest.mark.parametrize("env_id", list(js10_env.ENV_IDS))
 @pytest.mark.parametrize("algo", ["PPO", "SAC"])
-def test_short_sb3_training_runs(algo: str) -> None:
+def test_short_sb3_training_runs(algo: str, env_id: str) -> None:
     import stable_baselines3 as sb3
 
-    env = gym.make("JS10/FreeMotion-v0")
+    env = gym.make(env_id)
     kwargs = {"n_steps": 64, "batch_size": 32} if algo == "PPO" else {"learning_starts": 50, "batch_size": 32}
     model = getattr(sb3, algo)("MlpPolicy", env, seed=0, device="cpu", **kwargs)
     model.learn(total_timesteps=200)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert env.action_space.contains(action.astype(np.float32))
     env.close()
+
+
+def test_workpiece_and_obstacle_sit_where_the_task_put_them() -> None:
+    """Randomized scene objects are placed after mj_resetData (which would put them back)."""
+    env = JS10Env(task="Polishing")
+    env.reset(seed=3)
+    m, d = env.plant.model, env.plant.data
+    top = d.geom_xpos[env.workpiece_geom][2] + m.geom_size[env.workpiece_geom][2]
+    assert top == pytest.approx(env.task.surface_z, abs=1e-12)
+    assert env.task.surface_z != pytest.approx(0.5)  # randomized away from the nominal height
+    env = JS10Env(task="ObstacleCircling")
+    env.reset(seed=3)
+    assert np.allclose(env.plant.data.geom_xpos[env.obstacle_geom], env.task.obstacle.center, atol=1e-12)
+
+
+def test_trace_records_every_physics_step() -> None:
+    env = JS10Env(task="Polishing", record_trace=True)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(env.action_space.shape))
+    trace = env.trace
+    assert len(trace["time"]) == 3 * env.frame_skip and trace["torque_Nm"].shape == (60, 6)
+    assert np.allclose(np.diff(trace["time"]), env.physics_dt)
+    assert len(trace["policy_time"]) == 4  # reset plus three policy steps
+    with pytest.raises(RuntimeError, match="record_trace"):
+        _ = JS10Env(task="Polishing").trace
+
+
+def test_osc_kwarg_accepts_a_dict_and_names_unknown_fields() -> None:
+    env = JS10Env(task="SingularApproach", osc={"null_space_dissipation": 0.0})
+    assert env.controller.config.null_space_dissipation == 0.0
+    with pytest.raises(ConfigError, match="unknown fields"):
+        JS10Env(osc={"kp_typo": 1.0})
+
+
+def test_surface_friction_opposes_sliding_with_mu_times_the_normal_force() -> None:
+    """The plant's Coulomb friction: |F_t| = mu F_n while sliding, against the motion, and the
+    normal force stays steady (no chatter) under the thesis controller."""
+    from baselines.thesis import ThesisPolicy
+
+    env = JS10Env(task="Polishing", thesis_setting=True, exact_plant=True, record_trace=True)
+    env.reset(seed=0)
+    action, _ = ThesisPolicy(env, kp=1600.0, kd_approach=60.0).predict(None)
+    while env.time < 4.0:
+        env.step(action)
+    trace = env.trace
+    sliding = trace["time"] > 3.0
+    normal = trace["normal_force_N"][sliding]
+    assert normal.min() > 4.0 and normal.max() < 6.0
+    plant = env.plant
+    d = plant.data
+    tangential = d.xfrc_applied[plant._pad_body, :3]
+    twist = env.state.twist[:3]
+    assert np.linalg.norm(tangential) == pytest.approx(0.3 * env.normal_force, rel=0.05)
+    assert float(tangential.dot(twist)) < 0.0

@@ -1,0 +1,311 @@
+"""The benchmark (main job): every thesis baseline variant and every shipped learned policy
+(``agents/policies/<EnvName>/<name>.zip``) scored by :func:`js10_env.evaluation.evaluate` on its
+task, then one traced episode per baseline variant in the thesis's exact setting for the figures.
+
+Writes into ``--out`` (default ``results/``): ``results.json`` (a list of eval records),
+``results.md`` (the score tables), ``thesis_setting.json`` (the traced runs' records),
+``traces/<variant>.npz`` (redrawn by ``js10 plot``) and the figures (PNG). ``--readme README.md``
+replaces the text between ``<!-- js10-bench:start -->`` and ``<!-- js10-bench:end -->`` in that file
+with results.md, so the README's table is regenerated, never typed in::
+
+    js10 bench                       # 10 episodes per policy, results/ and figures
+    js10 bench --readme README.md    # and regenerate the README table
+    js10 bench --only singular-escape --episodes 1 --no-plots
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from js10_env.errors import ConfigError, Js10Error
+from js10_env.evaluation import DEFAULT_SEED, EvalResult, episode_line, evaluate, markdown_table, model_metadata, print_tables, to_json
+
+README_START = "<!-- js10-bench:start -->"
+README_END = "<!-- js10-bench:end -->"
+
+
+class BenchError(Js10Error):
+    """Some benchmark runs failed; ``failures`` names them, ``records`` holds the others."""
+
+    def __init__(self, message: str, failures: Sequence[str], records: Sequence[EvalResult] = ()) -> None:
+        super().__init__(message)
+        self.failures = list(failures)
+        self.records = list(records)
+
+
+@dataclass(frozen=True)
+class BenchJob:
+    """One row of the benchmark: a policy spec on an env id, and its trace name (baselines only)."""
+
+    env_id: str
+    spec: str
+    name: str
+    trace: bool = False
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+def default_policies_dir() -> Path:
+    """``agents/policies`` of the installed ``agents`` package, else of the current directory."""
+    try:
+        import agents
+
+        return Path(agents.__file__).resolve().parent / "policies"
+    except (ImportError, TypeError):
+        return Path.cwd() / "agents" / "policies"
+
+
+def _display_path(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def discover_policies(policies_dir: Path | None = None) -> list[BenchJob]:
+    """Shipped learned policies: ``<dir>/<EnvName>/<name>.zip``; env id from ``<name>.json`` or the folder."""
+    from js10_env.evaluation import env_id_for_policy_dir
+
+    root = policies_dir if policies_dir is not None else default_policies_dir()
+    jobs = []
+    for path in sorted(root.glob("*/*.zip")):
+        meta = model_metadata(path)
+        env_id = meta.get("env_id") or env_id_for_policy_dir(path)
+        if env_id is None:
+            print(f"js10 bench: skipping {path}: no env_id in {path.with_suffix('.json').name} and folder {path.parent.name!r} is no task", file=sys.stderr)
+            continue
+        shown = _display_path(path)
+        jobs.append(BenchJob(env_id, shown, f"{path.parent.name}/{path.stem}"))
+    return jobs
+
+
+def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = None, learned: bool = True) -> list[BenchJob]:
+    """Every baseline variant (traced) and shipped policy; ``only`` keeps the names given
+    (variant names, ``<EnvName>/<stem>`` of a learned policy, or its path). Unknown names raise."""
+    from baselines import BASELINES
+    from js10_env.registration import ENV_IDS
+
+    jobs = [BenchJob(v.env_id, f"baseline:{v.name}", v.name, trace=True) for v in BASELINES.values()]
+    if learned:
+        jobs += discover_policies(policies_dir)
+    order = {e: i for i, e in enumerate(ENV_IDS)}
+    jobs.sort(key=lambda j: (order.get(j.env_id, len(order)), not j.spec.startswith("baseline:")))
+    if only:
+        keys = {j.name: j for j in jobs} | {j.spec: j for j in jobs}
+        unknown = [o for o in only if o not in keys]
+        if unknown:
+            raise ConfigError(f"--only: unknown name(s) {unknown}; known: {sorted(j.name for j in jobs)}")
+        wanted = {keys[o].spec for o in only}
+        jobs = [j for j in jobs if j.spec in wanted]
+    return jobs
+
+
+def replace_readme_section(readme: str | Path, content: str) -> None:
+    """Replace the text between the bench markers in ``readme`` with ``content``; ConfigError
+    (naming the file) if a marker is missing or they are out of order."""
+    path = Path(readme)
+    if not path.is_file():
+        raise ConfigError(f"--readme {str(path)!r}: no such file")
+    text = path.read_text()
+    check_readme_markers(path, text)
+    start = text.index(README_START) + len(README_START)
+    end = text.index(README_END, start)
+    path.write_text(text[:start] + "\n" + content.strip("\n") + "\n" + text[end:])
+
+
+def check_readme_markers(readme: str | Path, text: str | None = None) -> None:
+    """Raise ConfigError unless ``readme`` holds the start marker followed by the end marker."""
+    path = Path(readme)
+    if text is None:
+        if not path.is_file():
+            raise ConfigError(f"--readme {str(path)!r}: no such file")
+        text = path.read_text()
+    i, j = text.find(README_START), text.find(README_END)
+    if i < 0 or j < 0 or j < i:
+        missing = [m for m, k in ((README_START, i), (README_END, j)) if k < 0] or ["(end marker before start marker)"]
+        raise ConfigError(
+            f"--readme {str(path)!r}: the markers {README_START} and {README_END} must both be in the file, in that order; missing: {' '.join(missing)}"
+        )
+
+
+def _run_job(job: BenchJob, episodes: int, seed: int, log: Callable[[str], None] | None) -> EvalResult:
+    def progress(i: int, n: int, m: dict[str, float]) -> None:
+        if log is not None:
+            log(episode_line(job.spec, i, n, m, job.env_id))
+
+    return evaluate(job.env_id, job.spec, episodes, seed, job.env_kwargs or None, progress=progress)
+
+
+def _run_trace(job: BenchJob, seed: int) -> EvalResult:
+    return evaluate(job.env_id, job.spec, 1, seed, {**job.env_kwargs, "thesis_setting": True}, record_trace=True)
+
+
+def _worker(kind: str, job: BenchJob, episodes: int, seed: int) -> EvalResult:
+    def log(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    return _run_job(job, episodes, seed, log) if kind == "eval" else _run_trace(job, seed)
+
+
+def results_markdown(records: Sequence[EvalResult], command: str, figures: Sequence[Path] = (), thesis: Sequence[EvalResult] = ()) -> str:
+    """results.md: a note on how it was made, the score tables, the thesis-setting runs, the figure list."""
+    lines = [
+        f"Generated by `{command}` (do not edit by hand: rerun it). Each policy runs on its own task's "
+        "randomized setting on the same evaluation seeds; cells are mean [95 % Student-t CI of the mean]; "
+        "`(n=k)` marks metrics that are undefined in some episodes (e.g. no contact). "
+        "`success` is the env's `is_success` at the last step; `terminated` the fraction of episodes ended early.",
+        "",
+        markdown_table(records, heading_level=4).rstrip(),
+    ]
+    if thesis:
+        lines += [
+            "",
+            f"**The thesis's exact setting** (`thesis_setting=True`, one episode, seed {thesis[0].seed}; the runs the figures show):",
+            "",
+            markdown_table(thesis, which="primary", heading_level=4, title_suffix=", thesis setting", notes=False).rstrip(),
+        ]
+    if figures:
+        lines += ["", "Figures (redraw with `js10 plot`): " + ", ".join(f"`{_display_path(Path(f))}`" for f in figures) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def run_bench(
+    episodes: int = 10,
+    seed: int = DEFAULT_SEED,
+    out: str | Path = "results",
+    only: Sequence[str] | None = None,
+    plots: bool = True,
+    readme: str | Path | None = None,
+    traces: bool = True,
+    learned: bool = True,
+    policies_dir: Path | None = None,
+    workers: int = 1,
+    command: str = "js10 bench",
+    console: Any = None,
+) -> list[EvalResult]:
+    """Run the benchmark and write its outputs (see the module docstring); returns the records."""
+    from rich.console import Console
+
+    from js10_env.plots import make_all_figures, save_trace
+
+    if not (isinstance(episodes, int) and episodes >= 1):
+        raise ConfigError(f"--episodes must be an int >= 1, got {episodes!r}")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ConfigError(f"--workers must be an int >= 1, got {workers!r}")
+    if readme is not None:
+        check_readme_markers(readme)  # fail before minutes of simulation, not after
+    console = console or Console(stderr=True, soft_wrap=True)
+    out = Path(out)
+    jobs = bench_jobs(only, policies_dir, learned)
+    if not jobs:
+        raise ConfigError("nothing to benchmark: no baseline variants and no shipped policies")
+    console.print(f"js10 bench: {len(jobs)} policies x {episodes} episodes (seeds {seed}..{seed + episodes - 1}), out {out}/", highlight=False)
+    t0 = time.perf_counter()
+    tasks: list[tuple[str, BenchJob]] = [("eval", j) for j in jobs] + [("trace", j) for j in jobs if j.trace and traces]
+    results: dict[tuple[str, str], EvalResult] = {}
+    failures: list[str] = []
+
+    def done(kind: str, job: BenchJob, r: EvalResult | BaseException, k: int) -> None:
+        what = f"{episodes} episodes" if kind == "eval" else "thesis-setting traced episode"
+        if isinstance(r, BaseException):
+            failures.append(f"{job.spec} ({what}): {type(r).__name__}: {r}")
+            console.print(f"[{k}/{len(tasks)}] {job.spec}: {what} FAILED: {type(r).__name__}: {r}", style="red", highlight=False)
+            return
+        console.print(f"[{k}/{len(tasks)}] {job.spec}: {what} in {r.wall_time_s:.1f} s", highlight=False)
+        results[(kind, job.spec)] = r
+
+    if workers == 1:
+        for k, (kind, job) in enumerate(tasks, 1):
+            try:
+                r = _run_job(job, episodes, seed, lambda s: console.print("  " + s, highlight=False)) if kind == "eval" else _run_trace(job, seed)
+            except Exception as exc:  # noqa: BLE001 - one broken policy must not lose the others' results
+                r = exc
+            done(kind, job, r, k)
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(_worker, kind, job, episodes, seed): (kind, job) for kind, job in tasks}
+            for k, fut in enumerate(as_completed(futures), 1):
+                kind, job = futures[fut]
+                exc = fut.exception()
+                done(kind, job, exc if exc is not None else fut.result(), k)
+
+    records = [results[("eval", j.spec)] for j in jobs if ("eval", j.spec) in results]
+    if not records:
+        raise BenchError("every policy failed:\n  " + "\n  ".join(failures), failures)
+    traced = [(j, results[("trace", j.spec)]) for j in jobs if ("trace", j.spec) in results]
+    out.mkdir(parents=True, exist_ok=True)
+    to_json(records, out / "results.json")
+    if traced:
+        to_json([r for _, r in traced], out / "thesis_setting.json")
+        for job, r in traced:
+            if r.traces:
+                meta = {"variant": job.name, "env_id": job.env_id, "policy": job.spec, "env_kwargs": r.env_kwargs, "seed": seed}
+                save_trace(out / "traces" / f"{job.name}.npz", r.traces[0], meta)
+            else:
+                console.print(f"  {job.spec}: the env returned no trace (record_trace unsupported?)", highlight=False)
+    figures: list[Path] = []
+    if plots:
+        figures = make_all_figures(out, out, log=lambda s: console.print("  " + s, highlight=False))
+    md = results_markdown(records, command, figures, [r for _, r in traced])
+    (out / "results.md").write_text(md)
+    print_tables(records, which="primary", console=Console())
+    if readme is not None:
+        replace_readme_section(readme, md)
+        console.print(f"updated {readme} between {README_START} and {README_END}", highlight=False)
+    wrote = f"{out}/results.json, results.md" + (f", {len(figures)} figures" if figures else "")
+    console.print(f"js10 bench: done in {time.perf_counter() - t0:.0f} s; wrote {wrote}", highlight=False)
+    if failures:
+        raise BenchError(f"{len(failures)} run(s) failed (the others' results were written):\n  " + "\n  ".join(failures), failures, records)
+    return records
+
+
+def add_bench_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``js10 bench``."""
+    p.add_argument("--episodes", type=int, default=10, help="episodes per policy (default 10)")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"first evaluation seed (default {DEFAULT_SEED})")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results/)")
+    p.add_argument("--readme", type=Path, default=None, help=f"replace the text between {README_START} and {README_END} in this file with results.md")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-traces", action="store_true", help="skip the thesis-setting traced episodes (implies fewer figures)")
+    p.add_argument("--no-learned", action="store_true", help="baselines only, ignore shipped policies")
+    p.add_argument("--only", nargs="+", default=None, metavar="NAME", help="only these variants / policies (e.g. singular-escape, Polishing/sac)")
+    p.add_argument("--policies-dir", type=Path, default=None, help="where shipped policies are (default agents/policies)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.set_defaults(handler=bench_main)
+
+
+def bench_main(args: argparse.Namespace) -> int:
+    """``js10 bench``."""
+    command = "js10 bench" + (f" --episodes {args.episodes}" if args.episodes != 10 else "") + (f" --seed {args.seed}" if args.seed != DEFAULT_SEED else "")
+    if args.only:
+        command += " --only " + " ".join(args.only)
+    try:
+        run_bench(
+            episodes=args.episodes,
+            seed=args.seed,
+            out=args.out,
+            only=args.only,
+            plots=not args.no_plots,
+            readme=args.readme,
+            traces=not args.no_traces,
+            learned=not args.no_learned,
+            policies_dir=args.policies_dir,
+            workers=args.workers,
+            command=command,
+        )
+    except BenchError as exc:
+        print(f"js10 bench: error: {exc}", file=sys.stderr)
+        return 1
+    except (Js10Error, FileNotFoundError) as exc:
+        print(f"js10 bench: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
