@@ -1,0 +1,39 @@
+# PPO hyperparameters per env id, rl-baselines3-zoo layout (read by agents.train).
+#
+# Special keys (not passed to the PPO constructor): n_timesteps, policy, n_envs, env_kwargs
+# (a mapping given to gym.make). policy_kwargs is a zoo-style string ("dict(...)", names nn / th
+# available) or a mapping. learning_rate and clip_range may be "lin_<value>" (linear decay to 0).
+# Floats need a dot for YAML ("3.0e-4"; "3e-4" would be a string; agents.train converts both).
+#
+# Budget: two SubprocVecEnv workers plus the update (10 epochs over 2048 samples) gave 311 env
+# steps/s on FreeMotion on the 2-core machine (shared), so 400k steps take ~25 min with the
+# periodic evaluations; Polishing's env is ~2x slower per step, hence 300k there (~35 min).
+# One rollout = n_steps * n_envs = 2048 samples; batch_size divides it.
+# log_std_init -1: initial action std 0.37 on the [-1, 1] box (std 1 would mostly clip).
+
+JS10/FreeMotion-v0: &ppo-defaults
+  n_timesteps: 400000
+  policy: MlpPolicy
+  n_envs: 2
+  n_steps: 1024
+  batch_size: 128
+  n_epochs: 10
+  learning_rate: 3.0e-4
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+  env_kwargs: {}
+
+JS10/SingularApproach-v0:
+  <<: *ppo-defaults
+
+JS10/ObstacleCircling-v0:
+  <<: *ppo-defaults
+
+JS10/Polishing-v0:
+  <<: *ppo-defaults
+  n_timesteps: 300000

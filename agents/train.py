@@ -1,0 +1,981 @@
+"""Train a Stable-Baselines3 agent (SAC, PPO or TD3) on a JS10 env id: ``js10 train``.
+
+Usage::
+
+    js10 train --env JS10/FreeMotion-v0 --algo sac [--seed 0] [--timesteps 100000] [--n-envs 1]
+               [--hyperparams learning_starts=5000 "policy_kwargs=dict(net_arch=[64, 64])"]
+               [--env-kwargs task_dof=6] [--run-root runs] [--eval-freq 10000] [--eval-episodes 5]
+               [--checkpoint-freq 25000] [--resume runs/.../checkpoints/sac_50000_steps.zip]
+               [--no-progress] [--device cpu]
+
+Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo layout: top-level
+keys are env ids), then ``--hyperparams key=value`` overrides (values parsed with
+``yaml.safe_load``), then ``--timesteps`` / ``--n-envs``. TD3, or an env id missing from the file,
+falls back to built-in defaults. No VecNormalize: observations are already scaled to order 1,
+and a saved model is used bare.
+
+Every run writes ``<run-root>/<EnvName>/<algo>_seed<S>_<YYYYmmdd-HHMMSS>/`` (EnvName is the id
+without its namespace, e.g. ``FreeMotion-v0``) holding ``config.yml`` (fully resolved, with
+package versions and, at the end, an ``outcome`` block), ``command.txt``, ``checkpoints/``
+(``<algo>_<N>_steps.zip``; off-policy algorithms also the replay buffer of the latest
+checkpoint), TensorBoard logs and ``progress.csv`` in ``tb/``, ``evaluations.npz`` and
+``eval_curve.csv`` (timesteps, mean/std reward, episode length, success rate and the mean of every
+``info["episode_metrics"]`` entry), ``best_model.zip`` and ``final_model.zip``.
+``eval_freq`` and ``checkpoint_freq`` count env steps over all parallel envs.
+
+Resume (``--resume X.zip``) loads the model, and the replay buffer saved next to it if any,
+and trains on with ``reset_num_timesteps=False`` up to the total timesteps, in a new run folder
+whose config.yml records ``resumed_from``; the hyperparameters are the checkpoint's, and env
+kwargs and totals default to the original run's config.yml (the same ``--seed`` replays the
+original run's first episodes; pass another for fresh ones). Ctrl-C saves ``interrupted_model.zip``
+(and ``interrupted_replay_buffer.pkl``) in the run folder and exits with code 130.
+
+With ``n_envs > 1`` the envs run in SubprocVecEnv workers (forkserver start method), which
+re-import the main module: a script calling :func:`train` needs the ``if __name__ == "__main__":``
+guard (the ``js10`` entry point has it). The workers ignore Ctrl-C; the main process handles it.
+
+Seeds: the training envs get ``seed .. seed + n_envs - 1`` (``make_vec_env``), the model
+``seed``, the EvalCallback env ``seed + 500_000``. The project's scoring harness evaluates on
+seeds from ``1_000_000`` up, which training must never touch: ``seed + n_envs - 1`` must stay
+below ``500_000``, so every seed used here is below ``1_000_000``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import functools
+import importlib.metadata
+import json
+import math
+import multiprocessing
+import os
+import platform
+import re
+import shlex
+import signal
+import subprocess
+import sys
+import time
+import warnings
+import zipfile
+from collections.abc import Iterator, Mapping, Sequence
+from datetime import datetime
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import yaml
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+    from stable_baselines3.common.base_class import BaseAlgorithm
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecEnv
+
+__all__ = [
+    "ALGOS",  # noqa: F822 - built lazily by __getattr__
+    "ALGO_NAMES",
+    "EVAL_SEED_OFFSET",
+    "SCORING_SEED_START",
+    "TrainConfigError",
+    "TrainingInterrupted",
+    "add_train_arguments",
+    "find_replay_buffer",
+    "load_hyperparams",
+    "load_model",
+    "train",
+    "train_from_args",
+]
+
+ALGO_NAMES: tuple[str, ...] = ("sac", "ppo", "td3")
+OFF_POLICY: frozenset[str] = frozenset({"sac", "td3"})
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+#: The EvalCallback env is seeded with ``seed + EVAL_SEED_OFFSET``.
+EVAL_SEED_OFFSET = 500_000
+#: The scoring harness's evaluation seeds start here; training never uses a seed this large.
+SCORING_SEED_START = 1_000_000
+INTERRUPT_EXIT_CODE = 130
+
+DEFAULT_EVAL_FREQ = 10_000
+DEFAULT_EVAL_EPISODES = 5
+DEFAULT_CHECKPOINT_FREQ = 25_000
+
+#: Keys of a hyperparameter entry that agents.train consumes itself (not constructor arguments).
+SPECIAL_KEYS: frozenset[str] = frozenset({"n_timesteps", "policy", "n_envs", "env_kwargs", "noise_type", "noise_std"})
+#: Constructor arguments train() sets itself.
+_RESERVED = frozenset({"self", "env", "seed", "device", "tensorboard_log", "verbose", "_init_setup_model", "policy"})
+#: Keys that may be given with --hyperparams on --resume (everything else is the checkpoint's).
+_RESUME_KEYS = frozenset({"n_timesteps", "n_envs"})
+
+#: Used when the algorithm has no YAML file or the file has no entry for the env id.
+FALLBACK_HYPERPARAMS: dict[str, dict[str, Any]] = {
+    "sac": {
+        "n_timesteps": 100_000,
+        "policy": "MlpPolicy",
+        "n_envs": 1,
+        "learning_rate": 3.0e-4,
+        "buffer_size": 200_000,
+        "batch_size": 256,
+        "learning_starts": 1000,
+        "gamma": 0.98,
+        "tau": 0.005,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "policy_kwargs": "dict(net_arch=[256, 256])",
+    },
+    "td3": {
+        "n_timesteps": 100_000,
+        "policy": "MlpPolicy",
+        "n_envs": 1,
+        "learning_rate": 1.0e-3,
+        "buffer_size": 200_000,
+        "batch_size": 256,
+        "learning_starts": 1000,
+        "gamma": 0.98,
+        "tau": 0.005,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "noise_type": "normal",
+        "noise_std": 0.1,
+        "policy_kwargs": "dict(net_arch=[256, 256])",
+    },
+    "ppo": {
+        "n_timesteps": 400_000,
+        "policy": "MlpPolicy",
+        "n_envs": 2,
+        "n_steps": 1024,
+        "batch_size": 128,
+        "n_epochs": 10,
+        "learning_rate": 3.0e-4,
+        "gamma": 0.98,
+        "gae_lambda": 0.95,
+        "clip_range": 0.2,
+        "ent_coef": 0.0,
+        "policy_kwargs": "dict(log_std_init=-1.0, ortho_init=False, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))",
+    },
+}
+
+
+class TrainConfigError(ValueError):
+    """A bad training argument (env id, algorithm, hyperparameter, env kwarg, seed, resume file)."""
+
+
+class TrainingInterrupted(KeyboardInterrupt):
+    """Ctrl-C during training; the model (and replay buffer) were saved to ``model_path`` first."""
+
+    def __init__(self, run_dir: Path, model_path: Path, num_timesteps: int) -> None:
+        super().__init__(f"training interrupted at {num_timesteps} timesteps; model saved to {model_path}")
+        self.run_dir = run_dir
+        self.model_path = model_path
+        self.num_timesteps = num_timesteps
+
+
+# ---------------------------------------------------------------------------- algorithms
+@functools.cache
+def _algos() -> dict[str, type[BaseAlgorithm]]:
+    from stable_baselines3 import PPO, SAC, TD3
+
+    return {"sac": SAC, "ppo": PPO, "td3": TD3}
+
+
+def __getattr__(name: str) -> Any:
+    """``ALGOS`` (name -> SB3 class) is built on first use, so that ``js10 --help`` stays light."""
+    if name == "ALGOS":
+        return _algos()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _algo_class(algo: str) -> type[BaseAlgorithm]:
+    algo = algo.lower()
+    if algo not in ALGO_NAMES:
+        raise TrainConfigError(f"--algo: unknown algorithm {algo!r}; choose from {', '.join(ALGO_NAMES)}")
+    return _algos()[algo]
+
+
+# ---------------------------------------------------------------------------- hyperparameters
+_SCI_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
+def _fix_value(value: Any) -> Any:
+    """YAML 1.1 reads ``3e-4`` as a string; make it the float it means."""
+    if isinstance(value, str) and _SCI_FLOAT.fullmatch(value.strip()):
+        return float(value)
+    return value
+
+
+def parse_key_value(text: str) -> tuple[str, Any]:
+    """``"key=value"`` -> ``(key, yaml.safe_load(value))``; raises ``argparse.ArgumentTypeError``."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"expected key=value with an identifier key, got {text!r}")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as exc:
+        raise argparse.ArgumentTypeError(f"value of {key!r} is not valid YAML: {raw!r} ({exc.__class__.__name__})") from None
+    return key, _fix_value(value)
+
+
+def load_hyperparams(env_id: str, algo: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The YAML entry of ``env_id`` in ``agents/hyperparams/<algo>.yml`` (or ``path``), else the fallback."""
+    algo = algo.lower()
+    file = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    if file.exists():
+        with open(file) as fh:
+            table = yaml.safe_load(fh) or {}
+        if not isinstance(table, dict):
+            raise TrainConfigError(f"{file}: expected a mapping of env ids to hyperparameters")
+        if env_id in table:
+            entry = table[env_id] or {}
+            if not isinstance(entry, dict):
+                raise TrainConfigError(f"{file}: entry {env_id!r} is not a mapping")
+            return {k: _fix_value(v) for k, v in entry.items()}
+    if algo not in FALLBACK_HYPERPARAMS:
+        raise TrainConfigError(f"--algo: no hyperparameters for {algo!r}")
+    return dict(FALLBACK_HYPERPARAMS[algo])
+
+
+def _hyperparams_origin(env_id: str, algo: str) -> str:
+    file = HYPERPARAMS_DIR / f"{algo}.yml"
+    if file.exists():
+        with open(file) as fh:
+            if env_id in (yaml.safe_load(fh) or {}):
+                return f"{file} [{env_id}]"
+    return f"agents.train.FALLBACK_HYPERPARAMS[{algo!r}]"
+
+
+def _eval_policy_kwargs(value: Any) -> dict[str, Any]:
+    """Zoo-style ``policy_kwargs``: a ``"dict(...)"`` string (names ``nn``, ``th``) or a mapping."""
+    import torch as th
+    from torch import nn
+
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        namespace = {"dict": dict, "list": list, "tuple": tuple, "nn": nn, "th": th, "torch": th, "True": True, "False": False, "None": None}
+        try:
+            value = eval(value, {"__builtins__": {}}, namespace)  # noqa: S307 - zoo convention, trusted config
+        except Exception as exc:
+            raise TrainConfigError(f"--hyperparams: policy_kwargs {value!r} cannot be evaluated: {exc}") from None
+    if not isinstance(value, Mapping):
+        raise TrainConfigError(f"--hyperparams: policy_kwargs must be a mapping or a 'dict(...)' string, got {value!r}")
+    out = dict(value)
+    act = out.get("activation_fn")
+    if isinstance(act, str):
+        name = act.split(".")[-1]
+        if not isinstance(getattr(nn, name, None), type):
+            raise TrainConfigError(f"--hyperparams: policy_kwargs activation_fn {act!r} is not a torch.nn class")
+        out["activation_fn"] = getattr(nn, name)
+    return out
+
+
+def _schedule(value: Any, key: str) -> Any:
+    """``"lin_<x>"`` -> linear decay from x to 0 over the run; numbers pass through."""
+    from stable_baselines3.common.utils import LinearSchedule
+
+    if isinstance(value, str):
+        if value.startswith("lin_"):
+            try:
+                start = float(value[4:])
+            except ValueError:
+                raise TrainConfigError(f"--hyperparams: {key}={value!r}: expected lin_<number>") from None
+            return LinearSchedule(start, 0.0, 1.0)
+        raise TrainConfigError(f"--hyperparams: {key}={value!r}: expected a number or lin_<number>")
+    return value
+
+
+def build_model_kwargs(algo: str, hyperparams: Mapping[str, Any], n_actions: int | None = None) -> dict[str, Any]:
+    """Constructor kwargs (less env/seed/device/verbose) from resolved hyperparameters; checks every key."""
+    import numpy as np
+
+    cls = _algo_class(algo)
+    import inspect
+
+    allowed = set(inspect.signature(cls.__init__).parameters) - _RESERVED
+    unknown = sorted(k for k in hyperparams if k not in allowed and k not in SPECIAL_KEYS)
+    if unknown:
+        hint = " (VecNormalize is not used: observations are already scaled)" if "normalize" in unknown else ""
+        names = ", ".join(map(repr, unknown))
+        raise TrainConfigError(f"--hyperparams: unknown hyperparameter(s) {names} for {algo}{hint}; valid: {', '.join(sorted(allowed | SPECIAL_KEYS))}")
+    kwargs: dict[str, Any] = {k: v for k, v in hyperparams.items() if k not in SPECIAL_KEYS}
+    if "policy_kwargs" in kwargs:
+        kwargs["policy_kwargs"] = _eval_policy_kwargs(kwargs["policy_kwargs"])
+    for key in ("learning_rate", "clip_range", "clip_range_vf"):
+        if key in kwargs and kwargs[key] is not None:
+            kwargs[key] = _schedule(kwargs[key], key)
+    if isinstance(kwargs.get("train_freq"), list):
+        kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    noise_type = hyperparams.get("noise_type")
+    if noise_type is not None:
+        if algo not in OFF_POLICY:
+            raise TrainConfigError(f"--hyperparams: noise_type applies to off-policy algorithms only, not {algo}")
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+        if n_actions is None:
+            raise TrainConfigError("noise_type needs the action dimension")
+        std = float(hyperparams.get("noise_std", 0.1))
+        noise_classes = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
+        if noise_type not in noise_classes:
+            raise TrainConfigError(f"--hyperparams: noise_type {noise_type!r}: expected one of {', '.join(noise_classes)}")
+        kwargs["action_noise"] = noise_classes[noise_type](mean=np.zeros(n_actions), sigma=std * np.ones(n_actions))
+    return kwargs
+
+
+# ---------------------------------------------------------------------------- environments
+def _check_env_id(env_id: str) -> None:
+    import gymnasium as gym
+
+    import js10_env  # noqa: F401  (registers the JS10 ids)
+
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as exc:
+        known = ", ".join(js10_env.ENV_IDS)
+        raise TrainConfigError(f"--env: unknown env id {env_id!r} ({exc}); the JS10 ids are {known}") from None
+
+
+def _ignore_sigint_in_worker(env: gym.Env) -> gym.Env:
+    """make_vec_env ``wrapper_class``: a SubprocVecEnv worker ignores Ctrl-C, so that only the main
+    process handles it and can still talk to its workers while it saves the model."""
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return env
+
+
+def _make_env(env_id: str, **kwargs: Any) -> gym.Env:
+    """``gym.make`` after importing js10_env, so that the ids exist in a fresh SubprocVecEnv worker
+    (Gymnasium 1.x loads no plugin entry points)."""
+    import gymnasium as gym
+
+    import js10_env  # noqa: F401
+
+    return gym.make(env_id, **kwargs)
+
+
+def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: Mapping[str, Any] | None = None) -> VecEnv:
+    """``n_envs`` Monitor-wrapped envs seeded ``seed .. seed + n_envs - 1``; SubprocVecEnv when n_envs > 1."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    subproc = n_envs > 1
+    return make_vec_env(
+        functools.partial(_make_env, env_id),
+        n_envs=n_envs,
+        seed=seed,
+        env_kwargs=dict(env_kwargs or {}),
+        vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv,
+        wrapper_class=_ignore_sigint_in_worker if subproc else None,
+    )
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Ignore SIGINT inside the block (main thread only; elsewhere a no-op)."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _close(env: VecEnv | None) -> None:
+    if env is None:
+        return
+    with contextlib.suppress(EOFError, BrokenPipeError, ConnectionResetError, OSError):
+        env.close()
+
+
+# ---------------------------------------------------------------------------- callbacks
+@functools.cache
+def _callback_classes() -> dict[str, type]:
+    """The callback classes (built lazily: they subclass SB3 classes)."""
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+
+    def _floats(metrics: Mapping[str, Any]) -> dict[str, float]:
+        out: dict[str, float] = {}
+        for k, v in metrics.items():
+            try:
+                out[k] = float(v)
+            except (TypeError, ValueError):
+                continue
+        return out
+
+    class EpisodeMetricsCallback(BaseCallback):
+        """Logs the mean of each training episode's ``info["episode_metrics"]`` as ``metrics/<name>``."""
+
+        def _on_step(self) -> bool:
+            for info, done in zip(self.locals.get("infos", ()), self.locals.get("dones", ()), strict=False):
+                if done and isinstance(info.get("episode_metrics"), Mapping):
+                    for k, v in _floats(info["episode_metrics"]).items():
+                        self.logger.record_mean(f"metrics/{k}", v)
+            return True
+
+    class CurveEvalCallback(EvalCallback):
+        """EvalCallback that also logs ``eval/<metric>`` means and writes ``eval_curve.csv``."""
+
+        def __init__(self, *args: Any, csv_path: Path, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.csv_path = Path(csv_path)
+            self.rows: list[dict[str, float]] = []
+            self._metrics: list[dict[str, float]] = []
+
+        def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+            super()._log_success_callback(locals_, globals_)
+            info = locals_["info"]
+            if locals_["done"] and isinstance(info.get("episode_metrics"), Mapping):
+                metrics = _floats(info["episode_metrics"])
+                self._metrics.append(metrics)
+                for k, v in metrics.items():
+                    self.logger.record_mean(f"eval/{k}", v)
+
+        def _on_step(self) -> bool:
+            n_before = len(self.evaluations_timesteps)
+            self._metrics = []
+            result = super()._on_step()
+            if len(self.evaluations_timesteps) > n_before:
+                rewards = self.evaluations_results[-1]
+                lengths = self.evaluations_length[-1]
+                row: dict[str, float] = {
+                    "timesteps": int(self.evaluations_timesteps[-1]),
+                    "mean_reward": float(sum(rewards) / len(rewards)),
+                    "std_reward": float(_std(rewards)),
+                    "mean_ep_length": float(sum(lengths) / len(lengths)),
+                }
+                if self._is_success_buffer:
+                    row["success_rate"] = float(sum(map(float, self._is_success_buffer)) / len(self._is_success_buffer))
+                keys = sorted({k for m in self._metrics for k in m})
+                for k in keys:
+                    vals = [m[k] for m in self._metrics if k in m]
+                    row[f"mean_{k}"] = float(sum(vals) / len(vals))
+                self.rows.append(row)
+                self.write_csv()
+            return result
+
+        def write_csv(self) -> None:
+            fields: list[str] = []
+            for row in self.rows:
+                fields.extend(k for k in row if k not in fields)
+            with open(self.csv_path, "w", newline="") as fh:
+                writer = csv.DictWriter(fh, fieldnames=fields, restval="")
+                writer.writeheader()
+                writer.writerows(self.rows)
+
+    class LatestBufferCheckpointCallback(CheckpointCallback):
+        """CheckpointCallback that keeps only the latest checkpoint's replay buffer (each is ~100 MB)."""
+
+        def _on_step(self) -> bool:
+            saving = self.n_calls % self.save_freq == 0
+            result = super()._on_step()
+            if saving and self.save_replay_buffer:
+                latest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
+                for old in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*_steps.pkl"):
+                    if old != latest:
+                        old.unlink(missing_ok=True)
+            return result
+
+    return {"metrics": EpisodeMetricsCallback, "eval": CurveEvalCallback, "checkpoint": LatestBufferCheckpointCallback}
+
+
+def _std(values: Sequence[float]) -> float:
+    mean = sum(values) / len(values)
+    return math.sqrt(sum((v - mean) ** 2 for v in values) / len(values))
+
+
+# ---------------------------------------------------------------------------- files
+def _plain(obj: Any) -> Any:
+    """Something yaml.safe_dump can write."""
+    if isinstance(obj, Mapping):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_plain(v) for v in obj]
+    if obj is None or isinstance(obj, bool | int | float | str):
+        return obj
+    if isinstance(obj, type):
+        return f"{obj.__module__}.{obj.__qualname__}"
+    try:
+        import numpy as np
+
+        if isinstance(obj, np.generic):
+            return obj.item()
+    except ImportError:  # pragma: no cover
+        pass
+    return repr(obj)
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for dist in ("js10-env", "stable-baselines3", "torch", "gymnasium", "numpy", "mujoco", "pin", "pyyaml"):
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            continue
+    return out
+
+
+def _git_commit() -> str | None:
+    """HEAD of the repository holding this file (read-only ``git rev-parse``), if any."""
+    try:
+        res = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return res.stdout.strip() or None if res.returncode == 0 else None
+
+
+def _write_yaml(path: Path, data: Mapping[str, Any]) -> None:
+    with open(path, "w") as fh:
+        yaml.safe_dump(_plain(data), fh, sort_keys=False, default_flow_style=False, width=160)
+
+
+def _inline(value: Any) -> str:
+    text = yaml.safe_dump(_plain(value), default_flow_style=True, width=10_000)
+    return text.removesuffix("\n").removesuffix("\n...").strip()
+
+
+def _new_run_dir(run_root: Path, env_id: str, algo: str, seed: int) -> Path:
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    parent = run_root / env_id.split("/")[-1]
+    parent.mkdir(parents=True, exist_ok=True)
+    for i in range(1000):
+        path = parent / (f"{algo}_seed{seed}_{stamp}" + (f"_{i}" if i else ""))
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise RuntimeError(f"cannot create a run folder under {parent}")
+
+
+def _source_config_path(model_path: Path) -> Path | None:
+    """config.yml of the run that wrote ``model_path`` (next to it, or one level up for checkpoints/)."""
+    for folder in (model_path.parent, model_path.parent.parent):
+        cfg = folder / "config.yml"
+        if cfg.is_file():
+            return cfg
+    return None
+
+
+def _source_config(model_path: Path) -> dict[str, Any] | None:
+    """The parsed :func:`_source_config_path` (None if absent or not a mapping)."""
+    cfg = _source_config_path(model_path)
+    if cfg is None:
+        return None
+    with open(cfg) as fh:
+        data = yaml.safe_load(fh)
+    return data if isinstance(data, dict) else None
+
+
+def find_replay_buffer(model_path: str | Path) -> Path | None:
+    """The replay buffer saved with a model: ``<p>_replay_buffer_<N>_steps.pkl`` for ``<p>_<N>_steps.zip``,
+    ``<name>_replay_buffer.pkl`` for ``<name>_model.zip`` (or ``<name>.zip``); None if there is none."""
+    path = Path(model_path)
+    folder, stem = path.parent, path.stem
+    candidates: list[Path] = []
+    m = re.fullmatch(r"(.*)_(\d+)_steps", stem)
+    if m:
+        candidates.append(folder / f"{m[1]}_replay_buffer_{m[2]}_steps.pkl")
+        candidates.extend(sorted(folder.glob(f"*_replay_buffer_{m[2]}_steps.pkl")))
+    candidates.append(folder / f"{stem.removesuffix('_model')}_replay_buffer.pkl")
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def _zip_data(path: Path) -> dict[str, Any]:
+    """The JSON ``data`` entry of an SB3 zip ({} if unreadable)."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            data = json.loads(zf.read("data"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _zip_algo(path: Path) -> str | None:
+    """The algorithm of an SB3 zip, from the module of its pickled policy class or its saved attributes."""
+    data = _zip_data(path)
+    module = str((data.get("policy_class") or {}).get("__module__", ""))
+    m = re.match(r"stable_baselines3\.(\w+)\.", module)
+    if m and m[1] in ALGO_NAMES:
+        return m[1]
+    # PPO's policies live in stable_baselines3.common.policies: tell the algorithms by their saved attributes.
+    for algo, key in (("td3", "policy_delay"), ("sac", "target_entropy"), ("ppo", "n_epochs")):
+        if key in data:
+            return algo
+    return None
+
+
+def detect_algo(path: str | Path) -> str | None:
+    """``algo`` from the run's config.yml, else from the zip's policy class; None if unknown."""
+    path = Path(path)
+    cfg = _source_config(path)
+    if cfg and str(cfg.get("algo", "")).lower() in ALGO_NAMES:
+        return str(cfg["algo"]).lower()
+    return _zip_algo(path)
+
+
+def load_model(path: str | Path, device: str = "cpu", env: gym.Env | VecEnv | None = None, **kwargs: Any) -> BaseAlgorithm:
+    """Load a saved SB3 zip (a run folder means its ``final_model.zip``), detecting the algorithm."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "final_model.zip"
+    if not path.is_file() and path.with_suffix(".zip").is_file():
+        path = path.with_suffix(".zip")
+    if not path.is_file():
+        raise FileNotFoundError(f"no saved model at {path}")
+    algo = detect_algo(path)
+    if algo is not None:
+        return _algos()[algo].load(path, env=env, device=device, **kwargs)
+    errors = []
+    for name, cls in _algos().items():
+        try:
+            return cls.load(path, env=env, device=device, **kwargs)
+        except Exception as exc:  # noqa: BLE001 - try the next class
+            errors.append(f"{name}: {exc.__class__.__name__}: {exc}")
+    raise ValueError(f"{path}: not loadable by any of {', '.join(ALGO_NAMES)} ({'; '.join(errors)})")
+
+
+# ---------------------------------------------------------------------------- training
+def _equivalent_command(
+    env_id: str,
+    algo: str,
+    seed: int,
+    timesteps: int,
+    n_envs: int,
+    overrides: Mapping[str, Any],
+    env_kwargs_cli: Mapping[str, Any],
+    run_root: Path,
+    resume: Path | None,
+    eval_freq: int,
+    eval_episodes: int,
+    checkpoint_freq: int,
+    device: str,
+    torch_threads: int | None,
+) -> str:
+    parts = ["js10", "train", "--env", env_id, "--algo", algo, "--seed", str(seed), "--timesteps", str(timesteps), "--n-envs", str(n_envs)]
+    if overrides:
+        parts += ["--hyperparams", *(f"{k}={_inline(v)}" for k, v in overrides.items())]
+    if env_kwargs_cli:
+        parts += ["--env-kwargs", *(f"{k}={_inline(v)}" for k, v in env_kwargs_cli.items())]
+    parts += ["--run-root", str(run_root), "--eval-freq", str(eval_freq), "--eval-episodes", str(eval_episodes), "--checkpoint-freq", str(checkpoint_freq)]
+    if resume is not None:
+        parts += ["--resume", str(resume)]
+    parts += ["--device", device]
+    if torch_threads != 1:
+        parts += ["--torch-threads", str(torch_threads or 0)]
+    return shlex.join(parts)
+
+
+def train(
+    env_id: str,
+    algo: str,
+    seed: int = 0,
+    timesteps: int | None = None,
+    n_envs: int | None = None,
+    hyperparams: Mapping[str, Any] | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+    run_root: str | Path = "runs",
+    resume: str | Path | None = None,
+    eval_freq: int = DEFAULT_EVAL_FREQ,
+    eval_episodes: int = DEFAULT_EVAL_EPISODES,
+    checkpoint_freq: int = DEFAULT_CHECKPOINT_FREQ,
+    progress: bool = True,
+    device: str = "cpu",
+    verbose: int = 1,
+    callbacks: Sequence[BaseCallback] | None = None,
+    command: str | None = None,
+    torch_threads: int | None = 1,
+) -> Path:
+    """Train ``algo`` on ``env_id`` in a new run folder and return it (see the module docstring).
+
+    ``hyperparams`` are overrides of the YAML entry; ``eval_freq`` and ``checkpoint_freq`` are in
+    env steps (0 disables); ``callbacks`` are extra SB3 callbacks; ``command`` is the command line
+    recorded in command.txt; ``torch_threads`` goes to ``torch.set_num_threads`` (None/0: torch's
+    default). Raises :class:`TrainConfigError` (a ValueError) on a bad argument, before any run
+    folder is made, and :class:`TrainingInterrupted` on Ctrl-C, after saving ``interrupted_model.zip``.
+    """
+    algo = algo.lower()
+    cls = _algo_class(algo)
+    _check_env_id(env_id)
+    overrides = dict(hyperparams or {})
+    env_kwargs_cli = dict(env_kwargs or {})
+    run_root = Path(run_root)
+    for name, value in (("--eval-freq", eval_freq), ("--checkpoint-freq", checkpoint_freq)):
+        if value < 0:
+            raise TrainConfigError(f"{name}: must be >= 0, got {value}")
+    if eval_episodes < 1:
+        raise TrainConfigError(f"--eval-episodes: must be >= 1, got {eval_episodes}")
+
+    resume_path: Path | None = None
+    source: dict[str, Any] | None = None
+    if resume is not None:
+        resume_path = Path(resume).resolve()
+        if not resume_path.is_file():
+            raise TrainConfigError(f"--resume: no checkpoint at {resume_path}")
+        saved_algo = detect_algo(resume_path)
+        if saved_algo is not None and saved_algo != algo:
+            raise TrainConfigError(f"--resume: {resume_path.name} was trained with {saved_algo}, not --algo {algo}")
+        if not _zip_data(resume_path):
+            raise TrainConfigError(f"--resume: {resume_path} is not an SB3 model zip")
+        source = _source_config(resume_path)
+        if source is not None and source.get("env_id") not in (None, env_id):
+            raise TrainConfigError(f"--resume: {resume_path.name} was trained on {source['env_id']}, not --env {env_id}")
+        extra = sorted(set(overrides) - _RESUME_KEYS)
+        if extra:
+            raise TrainConfigError(f"--hyperparams: {', '.join(extra)} cannot be changed on --resume (the model keeps its checkpoint's hyperparameters)")
+
+    # Resolve hyperparameters: YAML entry (or the source run's) <- overrides <- explicit arguments.
+    if source is not None and isinstance(source.get("hyperparams"), dict):
+        resolved = dict(source["hyperparams"])
+        resolved.setdefault("n_timesteps", source.get("total_timesteps"))
+        resolved.setdefault("n_envs", source.get("n_envs"))
+        resolved.setdefault("env_kwargs", source.get("env_kwargs") or {})
+        hyperparams_from = f"{_source_config_path(resume_path)} (the resumed run; the model keeps its checkpoint's values)"
+    else:
+        resolved = load_hyperparams(env_id, algo)
+        hyperparams_from = _hyperparams_origin(env_id, algo)
+        if resume_path is not None:
+            hyperparams_from = f"checkpoint {resume_path} (no config.yml next to it; hyperparams below are the YAML's and may differ)"
+    resolved.update(overrides)
+    total = int(timesteps if timesteps is not None else resolved.pop("n_timesteps", None) or FALLBACK_HYPERPARAMS[algo]["n_timesteps"])
+    resolved.pop("n_timesteps", None)
+    n_envs = int(n_envs if n_envs is not None else resolved.pop("n_envs", None) or 1)
+    resolved.pop("n_envs", None)
+    yaml_env_kwargs = resolved.pop("env_kwargs", None) or {}
+    if not isinstance(yaml_env_kwargs, Mapping):
+        raise TrainConfigError(f"env_kwargs must be a mapping, got {yaml_env_kwargs!r}")
+    merged_env_kwargs = {**yaml_env_kwargs, **env_kwargs_cli}
+    policy = resolved.setdefault("policy", "MlpPolicy")
+    if total < 1:
+        raise TrainConfigError(f"--timesteps: must be >= 1, got {total}")
+    if n_envs < 1:
+        raise TrainConfigError(f"--n-envs: must be >= 1, got {n_envs}")
+    if resume_path is not None and int(_zip_data(resume_path).get("num_timesteps", 0)) >= total:
+        raise TrainConfigError(f"--timesteps: {resume_path.name} is already at {_zip_data(resume_path)['num_timesteps']} >= {total} timesteps")
+    if seed < 0 or seed + n_envs - 1 >= EVAL_SEED_OFFSET:
+        raise TrainConfigError(
+            f"--seed: training seeds {seed}..{seed + n_envs - 1} must lie in [0, {EVAL_SEED_OFFSET}) "
+            f"(evaluation uses seed + {EVAL_SEED_OFFSET}; the scoring harness's seeds start at {SCORING_SEED_START})"
+        )
+
+    import torch as th
+
+    if torch_threads:
+        th.set_num_threads(torch_threads)  # one thread: on 2 cores a second one makes SAC updates ~2x slower
+    eval_env = train_env = None
+    try:
+        # The eval env is built first, in this process, so that bad env kwargs fail with a clear message.
+        try:
+            eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, merged_env_kwargs)
+        except (TypeError, ValueError) as exc:
+            raise TrainConfigError(f"--env-kwargs: {env_id} cannot be made with {merged_env_kwargs}: {exc}") from None
+        n_actions = int(eval_env.action_space.shape[0]) if eval_env.action_space.shape else None
+        model_kwargs = build_model_kwargs(algo, resolved, n_actions) if resume_path is None else {}
+        if eval_freq == 0:
+            _close(eval_env)
+            eval_env = None
+
+        train_env = make_envs(env_id, n_envs, seed, merged_env_kwargs)
+        replay_buffer: Path | None = None
+        if resume_path is None:
+            try:
+                model = cls(policy, train_env, seed=seed, device=device, verbose=verbose, **model_kwargs)
+            except (TypeError, ValueError, AssertionError, KeyError) as exc:
+                raise TrainConfigError(f"--hyperparams: {algo} rejects the resolved hyperparameters {resolved}: {exc!r}") from None
+        else:
+            model = cls.load(resume_path, env=train_env, device=device)
+            model.set_random_seed(seed)
+            model.verbose = verbose
+            if algo in OFF_POLICY:
+                replay_buffer = find_replay_buffer(resume_path)
+                if replay_buffer is not None:
+                    model.load_replay_buffer(replay_buffer)
+                else:
+                    warnings.warn(f"--resume: no replay buffer next to {resume_path}; {algo} continues with an empty buffer", stacklevel=2)
+        run_dir = _new_run_dir(run_root, env_id, algo, seed)
+        tb_dir = run_dir / "tb"
+        ckpt_dir = run_dir / "checkpoints"
+        config: dict[str, Any] = {
+            "env_id": env_id,
+            "algo": algo,
+            "seed": seed,
+            "total_timesteps": total,
+            "n_envs": n_envs,
+            "device": device,
+            "hyperparams": resolved,
+            "hyperparams_overrides": overrides,
+            "hyperparams_from": hyperparams_from,
+            "env_kwargs": merged_env_kwargs,
+            "training_env_seeds": [seed, seed + n_envs - 1],
+            "eval": {"freq": eval_freq, "episodes": eval_episodes, "seed": seed + EVAL_SEED_OFFSET, "deterministic": True} if eval_freq else None,
+            "checkpoint_freq": checkpoint_freq,
+            "resumed_from": str(resume_path) if resume_path is not None else None,
+            "run_dir": str(run_dir),
+            "started_at": datetime.now().isoformat(timespec="seconds"),
+            "host": platform.node(),
+            "torch_threads": th.get_num_threads(),
+            "git_commit": _git_commit(),
+            "versions": _versions(),
+        }
+        _write_yaml(run_dir / "config.yml", config)
+        equivalent = _equivalent_command(
+            env_id,
+            algo,
+            seed,
+            total,
+            n_envs,
+            overrides,
+            env_kwargs_cli,
+            run_root,
+            resume_path,
+            eval_freq,
+            eval_episodes,
+            checkpoint_freq,
+            device,
+            torch_threads,
+        )
+        argv = command if command is not None else shlex.join([sys.executable, *sys.argv])
+        (run_dir / "command.txt").write_text(f"# cwd\ncd {shlex.quote(os.getcwd())}\n# command line\n{argv}\n# equivalent js10 command\n{equivalent}\n")
+
+        from stable_baselines3.common.logger import configure
+
+        model.set_logger(configure(str(tb_dir), ["stdout", "csv", "tensorboard"] if verbose else ["csv", "tensorboard"]))
+
+        classes = _callback_classes()
+        cb_list: list[BaseCallback] = [classes["metrics"]()]
+        if checkpoint_freq:
+            cb_list.append(
+                classes["checkpoint"](
+                    save_freq=max(checkpoint_freq // n_envs, 1), save_path=str(ckpt_dir), name_prefix=algo, save_replay_buffer=algo in OFF_POLICY
+                )
+            )
+        else:
+            ckpt_dir.mkdir()
+        if eval_env is not None:
+            cb_list.append(
+                classes["eval"](
+                    eval_env,
+                    csv_path=run_dir / "eval_curve.csv",
+                    n_eval_episodes=eval_episodes,
+                    eval_freq=max(eval_freq // n_envs, 1),
+                    log_path=str(run_dir),
+                    best_model_save_path=str(run_dir),
+                    deterministic=True,
+                    verbose=verbose,
+                )
+            )
+        cb_list.extend(callbacks or ())
+
+        start_steps, t0 = model.num_timesteps, time.perf_counter()
+
+        def outcome(status: str, model_file: Path) -> None:
+            wall = time.perf_counter() - t0
+            config["outcome"] = {
+                "status": status,
+                "num_timesteps": int(model.num_timesteps),
+                "wall_time_s": round(wall, 1),
+                "env_steps_per_s": round((model.num_timesteps - start_steps) / wall, 1) if wall > 0 else None,
+                "model": str(model_file),
+                "replay_buffer": str(run_dir / "interrupted_replay_buffer.pkl") if status == "interrupted" and algo in OFF_POLICY else None,
+                "resumed_replay_buffer": str(replay_buffer) if replay_buffer else None,
+                "best_model": str(run_dir / "best_model.zip") if (run_dir / "best_model.zip").exists() else None,
+                "finished_at": datetime.now().isoformat(timespec="seconds"),
+            }
+            _write_yaml(run_dir / "config.yml", config)
+
+        try:
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
+                model.learn(total_timesteps=total - model.num_timesteps, callback=cb_list, progress_bar=progress, reset_num_timesteps=resume_path is None)
+        except KeyboardInterrupt:
+            model_file = run_dir / "interrupted_model.zip"
+            with _sigint_ignored():  # a second Ctrl-C must not leave half-written files
+                model.save(model_file)
+                if algo in OFF_POLICY:
+                    model.save_replay_buffer(run_dir / "interrupted_replay_buffer.pkl")
+                outcome("interrupted", model_file)
+            raise TrainingInterrupted(run_dir, model_file, int(model.num_timesteps)) from None
+        model_file = run_dir / "final_model.zip"
+        model.save(model_file)
+        outcome("completed", model_file)
+        return run_dir
+    finally:
+        _close(train_env)
+        _close(eval_env)
+
+
+# ---------------------------------------------------------------------------- command line
+def _key_values(items: Sequence[tuple[str, Any]] | None) -> dict[str, Any]:
+    return dict(items or ())
+
+
+def add_train_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``js10 train`` arguments to ``parser`` and set its handler to :func:`train_from_args`."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("--env", required=True, metavar="ID", help="env id, e.g. JS10/FreeMotion-v0")
+    parser.add_argument("--algo", required=True, type=str.lower, choices=ALGO_NAMES, help="algorithm")
+    parser.add_argument("--seed", type=int, default=0, help="training env seeds are seed..seed+n_envs-1 (default 0)")
+    parser.add_argument("--timesteps", type=int, default=None, metavar="N", help="total env steps (default: n_timesteps of the YAML)")
+    parser.add_argument("--n-envs", type=int, default=None, metavar="K", help="parallel envs, SubprocVecEnv when K > 1 (default: YAML)")
+    parser.add_argument(
+        "--hyperparams", nargs="+", type=parse_key_value, default=None, metavar="KEY=VALUE", help="override hyperparameters, values parsed as YAML"
+    )
+    parser.add_argument("--env-kwargs", nargs="+", type=parse_key_value, default=None, metavar="KEY=VALUE", help="keyword arguments for gym.make")
+    parser.add_argument("--run-root", default="runs", metavar="DIR", help="root of the run folders (default runs/)")
+    parser.add_argument("--resume", default=None, metavar="CHECKPOINT.zip", help="continue a saved model up to --timesteps in a new run folder")
+    parser.add_argument(
+        "--eval-freq", type=int, default=DEFAULT_EVAL_FREQ, metavar="N", help=f"evaluate every N env steps, 0 disables (default {DEFAULT_EVAL_FREQ})"
+    )
+    parser.add_argument(
+        "--eval-episodes", type=int, default=DEFAULT_EVAL_EPISODES, metavar="N", help=f"episodes per evaluation (default {DEFAULT_EVAL_EPISODES})"
+    )
+    parser.add_argument(
+        "--checkpoint-freq",
+        type=int,
+        default=DEFAULT_CHECKPOINT_FREQ,
+        metavar="N",
+        help=f"checkpoint every N env steps, 0 disables (default {DEFAULT_CHECKPOINT_FREQ})",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--device", default="cpu", help="torch device (default cpu)")
+    parser.add_argument("--torch-threads", type=int, default=1, metavar="N", help="torch CPU threads, 0 = torch's default (default 1)")
+    parser.add_argument("--verbose", type=int, default=1, choices=(0, 1, 2), help="SB3 verbosity (default 1)")
+    parser.set_defaults(handler=train_from_args)
+
+
+def train_from_args(args: argparse.Namespace) -> int:
+    """Run :func:`train` from parsed arguments; returns 0, 2 on a bad argument, 130 on Ctrl-C."""
+    try:
+        run_dir = train(
+            args.env,
+            args.algo,
+            seed=args.seed,
+            timesteps=args.timesteps,
+            n_envs=args.n_envs,
+            hyperparams=_key_values(args.hyperparams),
+            env_kwargs=_key_values(args.env_kwargs),
+            run_root=args.run_root,
+            resume=args.resume,
+            eval_freq=args.eval_freq,
+            eval_episodes=args.eval_episodes,
+            checkpoint_freq=args.checkpoint_freq,
+            progress=not args.no_progress,
+            device=args.device,
+            verbose=args.verbose,
+            torch_threads=args.torch_threads,
+            command=shlex.join(sys.argv),
+        )
+    except TrainingInterrupted as exc:
+        print(f"\nInterrupted at {exc.num_timesteps} timesteps; saved {exc.model_path}", file=sys.stderr)
+        print(f"resume with: js10 train --env {shlex.quote(args.env)} --algo {args.algo} --resume {shlex.quote(str(exc.model_path))}", file=sys.stderr)
+        return INTERRUPT_EXIT_CODE
+    except KeyboardInterrupt:
+        print("\nInterrupted before training started; nothing to save", file=sys.stderr)
+        return INTERRUPT_EXIT_CODE
+    except TrainConfigError as exc:
+        print(f"js10 train: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"run folder: {run_dir}")
+    return 0

@@ -1,0 +1,325 @@
+"""The evaluation harness, the benchmark and the figures: statistics, determinism, the CLI, errors."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from js10_env import cli
+from js10_env.bench import README_END, README_START, check_readme_markers, replace_readme_section
+from js10_env.errors import ConfigError, ModelFileError
+from js10_env.evaluation import (
+    PRIMARY_METRICS,
+    EvalResult,
+    aggregate,
+    evaluate,
+    format_metric,
+    load_records,
+    markdown_table,
+    parse_env_kwargs,
+    t_quantile_975,
+    to_json,
+)
+
+ENV = "JS10/SingularApproach-v0"  # the shortest episodes (150 steps)
+VARIANT = "singular-escape"
+SINGULAR_METRICS = {"final_error_mm", "settled", "settling_time_s", "residual_speed_mm_s", "peak_torque_Nm", "min_singular_value", "wrist_drift_deg"}
+RECORD_KEYS = {"env_id", "policy", "episodes", "seed", "metrics"}
+STAT_KEYS = {"mean", "std", "ci95_low", "ci95_high", "n"}
+
+
+# ---------------------------------------------------------------------------- statistics
+def _t_cdf(x: float, df: int, n: int = 200_001) -> float:
+    """Student-t CDF by Simpson's rule on the density (independent of the table)."""
+    t = np.linspace(0.0, x, n)
+    c = math.exp(math.lgamma((df + 1) / 2) - math.lgamma(df / 2)) / math.sqrt(df * math.pi)
+    f = c * (1 + t * t / df) ** (-(df + 1) / 2)
+    h = x / (n - 1)
+    return 0.5 + h / 3 * (f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum())
+
+
+KNOWN_T = [(1, 12.706), (4, 2.776), (9, 2.262), (29, 2.045), (100, 1.984), (2, 4.303), (30, 2.042), (31, 2.040), (1000, 1.962)]
+
+
+@pytest.mark.parametrize(("df", "expected"), KNOWN_T)
+def test_t_quantile_known_values(df: int, expected: float) -> None:
+    assert t_quantile_975(df) == pytest.approx(expected, abs=6e-4)
+
+
+@pytest.mark.parametrize("df", [1, 3, 12, 30, 31, 45, 100])
+def test_t_quantile_is_the_975_point_of_the_density(df: int) -> None:
+    assert _t_cdf(t_quantile_975(df), df) == pytest.approx(0.975, abs=2e-6)
+
+
+def test_t_quantile_bad_df() -> None:
+    for bad in (0, 0.5, math.nan, -3):
+        with pytest.raises(ConfigError, match="df"):
+            t_quantile_975(bad)
+    assert t_quantile_975(4) > t_quantile_975(4.5) > t_quantile_975(5)
+
+
+def test_aggregate_known_numbers() -> None:
+    a = aggregate([1.0, 2.0, 3.0, 4.0, 5.0])
+    std = math.sqrt(2.5)
+    half = 2.776445 * std / math.sqrt(5)
+    assert a["n"] == 5
+    assert a["mean"] == pytest.approx(3.0)
+    assert a["std"] == pytest.approx(std)
+    assert a["ci95_low"] == pytest.approx(3.0 - half)
+    assert a["ci95_high"] == pytest.approx(3.0 + half)
+    assert set(a) == STAT_KEYS
+
+
+def test_aggregate_leaves_nan_out() -> None:
+    a = aggregate([1.0, math.nan, 3.0])
+    assert a["n"] == 2 and a["mean"] == pytest.approx(2.0) and a["std"] == pytest.approx(math.sqrt(2))
+    assert a["ci95_high"] - a["mean"] == pytest.approx(12.706205)
+    one = aggregate([math.nan, 7.0])
+    assert one["n"] == 1 and one["mean"] == 7.0 and math.isnan(one["std"]) and math.isnan(one["ci95_low"])
+    none = aggregate([math.nan, math.nan])
+    assert none["n"] == 0 and all(math.isnan(none[k]) for k in ("mean", "std", "ci95_low", "ci95_high"))
+    assert format_metric(none) == "—"
+    assert format_metric(aggregate([1.0, math.nan, 3.0]), episodes=3).endswith("(n=2)")
+
+
+def _record(env_id: str, policy: str, per_episode: dict[str, list[float]]) -> EvalResult:
+    n = len(next(iter(per_episode.values())))
+    return EvalResult(env_id, policy, n, 7, {}, {k: aggregate(v) for k, v in per_episode.items()}, per_episode, 0.5, 1.0)
+
+
+def test_json_round_trip_keeps_nan_and_inf(tmp_path: Path) -> None:
+    r = _record("JS10/Polishing-v0", "x", {"force_rmse_N": [math.nan, 2.0], "impact_peak_N": [math.inf, 1.0]})
+    text = to_json(r, tmp_path / "r.json")
+    json.loads(text)  # strict JSON: no NaN tokens
+    assert "NaN" not in text
+    back = load_records(tmp_path / "r.json")[0]
+    assert math.isnan(back.per_episode["force_rmse_N"][0]) and back.metrics["force_rmse_N"]["n"] == 1
+    assert back.per_episode["impact_peak_N"][0] == math.inf
+
+
+# ---------------------------------------------------------------------------- markdown
+def test_markdown_table() -> None:
+    recs = [
+        _record("JS10/Polishing-v0", "baseline:a", {"peak_force_N": [10.0, 12.0], "force_rmse_N": [math.nan, 2.0], "impact_peak_N": [33.123, 34.2]}),
+        _record("JS10/Polishing-v0", "agents/policies/Polishing/sac.zip", {"impact_peak_N": [3.0, 3.5]}),
+        _record("JS10/FreeMotion-v0", "baseline:b", {"position_rmse_mm": [3.7213, 3.7301], "torque_effort": [0.01234, 0.01301]}),
+    ]
+    md = markdown_table(recs)
+    # one table per env id, in ENV_IDS order, primary metrics first
+    assert md.index("### JS10/FreeMotion-v0") < md.index("### JS10/Polishing-v0")
+    lines = md.splitlines()
+    header = next(line for line in lines if line.startswith("| policy") and "impact_peak_N" in line)
+    cols = [c.strip() for c in header.strip("|").split("|")]
+    assert cols[:2] == ["policy", "success"]
+    assert cols[2:6] == list(PRIMARY_METRICS["JS10/Polishing-v0"])
+    assert "peak_force_N" in cols
+    row = next(line for line in lines if "`baseline:a`" in line)
+    assert "33.7 [" in row and "(n=1)" in row
+    row2 = next(line for line in lines if "sac.zip" in line)
+    assert "—" in row2  # metrics that policy's record lacks
+    row3 = next(line for line in lines if "`baseline:b`" in line)
+    assert "3.73 [" in row3 and "0.0127 [" in row3
+    for table in md.split("### ")[1:]:
+        rows = [line for line in table.splitlines() if line.startswith("|")]
+        assert len(rows) >= 3 and len({r.count("|") for r in rows}) == 1
+
+
+# ---------------------------------------------------------------------------- running policies
+@pytest.fixture(scope="module")
+def two_runs() -> tuple[EvalResult, EvalResult]:
+    spec = f"baseline:{VARIANT}"
+    return evaluate(ENV, spec, episodes=2, seed=123), evaluate(ENV, spec, episodes=2, seed=123)
+
+
+def test_identical_seeds_identical_results(two_runs: tuple[EvalResult, EvalResult]) -> None:
+    a, b = two_runs
+    assert json.loads(to_json(a))["per_episode"] == json.loads(to_json(b))["per_episode"]
+    assert json.loads(to_json(a))["metrics"] == json.loads(to_json(b))["metrics"]
+    assert a.episodes == 2 and all(len(v) == 2 for v in a.per_episode.values())
+    # the two episodes (seeds 123, 124) are different randomized settings
+    assert a.per_episode["final_error_mm"][0] != a.per_episode["final_error_mm"][1]
+    assert set(a.metrics) >= SINGULAR_METRICS
+    assert 0.0 <= a.success_rate <= 1.0
+
+
+def test_policy_object_and_env_kwargs(two_runs: tuple[EvalResult, EvalResult]) -> None:
+    from baselines import BASELINES
+
+    variant = BASELINES[VARIANT]
+    calls = []
+
+    class Wrapped:
+        def __init__(self) -> None:
+            self.inner = None
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):  # noqa: ANN001, ANN201
+            calls.append(bool(episode_start[0]))
+            return self.inner.predict(obs, state, episode_start, deterministic)
+
+    import gymnasium as gym
+
+    env = gym.make(ENV, **variant.env_kwargs)
+    w = Wrapped()
+    w.inner = variant.make_policy(env)
+    env.close()
+    r = evaluate(ENV, w, episodes=1, seed=123, env_kwargs=variant.env_kwargs, policy_name="wrapped")
+    assert r.policy == "wrapped"
+    assert calls[0] and not any(calls[1:]) and len(calls) == r.per_episode["episode_steps"][0]
+    assert r.per_episode["final_error_mm"][0] == two_runs[0].per_episode["final_error_mm"][0]
+
+
+def test_cli_eval_writes_json(tmp_path: Path, two_runs: tuple[EvalResult, EvalResult], capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "rec.json"
+    rc = cli.main(["eval", "--env", ENV, "--policy", f"baseline:{VARIANT}", "--episodes", "1", "--seed", "123", "--json", str(out), "--quiet"])
+    assert rc == 0
+    rec = json.loads(out.read_text())
+    assert set(rec) >= RECORD_KEYS
+    assert rec["env_id"] == ENV and rec["policy"] == f"baseline:{VARIANT}" and rec["episodes"] == 1 and rec["seed"] == 123
+    assert set(rec["metrics"]) >= SINGULAR_METRICS
+    for stats in rec["metrics"].values():
+        assert set(stats) == STAT_KEYS
+    assert rec["metrics"]["final_error_mm"]["mean"] == pytest.approx(two_runs[0].per_episode["final_error_mm"][0])
+    assert "final_error_mm" in capsys.readouterr().out
+
+
+def test_bad_specs_name_the_argument(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(ConfigError, match="policy.*unknown baseline variant"):
+        evaluate(ENV, "baseline:no-such-variant", episodes=1)
+    with pytest.raises(ModelFileError, match="policy.*no such model file"):
+        evaluate(ENV, str(tmp_path / "missing.zip"), episodes=1)
+    with pytest.raises(ConfigError, match="policy 'baseline:freemotion-3dof' runs on JS10/FreeMotion-v0, but env is"):
+        evaluate(ENV, "baseline:freemotion-3dof", episodes=1)
+    with pytest.raises(ConfigError, match="env"):
+        evaluate("JS10/Nope-v0", f"baseline:{VARIANT}", episodes=1)
+    with pytest.raises(ConfigError, match="episodes"):
+        evaluate(ENV, f"baseline:{VARIANT}", episodes=0)
+    assert cli.main(["eval", "--env", ENV, "--policy", "baseline:nope"]) == 2
+    assert "policy" in capsys.readouterr().err
+    assert cli.main(["eval", "--env", ENV, "--policy", f"baseline:{VARIANT}", "--env-kwargs", "novalue"]) == 2
+    assert "--env-kwargs" in capsys.readouterr().err
+
+
+def test_parse_env_kwargs() -> None:
+    kwargs = parse_env_kwargs(["task_dof=6", "thesis_setting=true", "osc.kp=900", "name=abc"])
+    assert kwargs == {"task_dof": 6, "thesis_setting": True, "osc": {"kp": 900}, "name": "abc"}
+
+
+def test_saved_sb3_model_with_metadata(tmp_path: Path) -> None:
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    folder = tmp_path / "SingularApproach"
+    folder.mkdir()
+    env = gym.make(ENV, action_mode="fixed_gains")
+    PPO("MlpPolicy", env, n_steps=64, batch_size=32, seed=0, device="cpu").save(folder / "tiny.zip")
+    env.close()
+    meta = {"env_id": ENV, "algo": "ppo", "seed": 0, "timesteps": 0, "command": "test", "wall_time_s": 0.0, "env_kwargs": {"action_mode": "fixed_gains"}}
+    (folder / "tiny.json").write_text(json.dumps(meta))
+    r = evaluate(ENV, str(folder / "tiny.zip"), episodes=1, seed=5)
+    assert r.env_kwargs == {"action_mode": "fixed_gains"} and r.policy == str(folder / "tiny.zip")
+    assert set(r.metrics) >= SINGULAR_METRICS
+    with pytest.raises(ConfigError, match="trained on JS10/SingularApproach-v0, but env is JS10/Polishing-v0"):
+        evaluate("JS10/Polishing-v0", str(folder / "tiny.zip"), episodes=1)
+    # bench finds it as a shipped policy (<dir>/<EnvName>/<name>.zip) and --only selects it
+    from js10_env.bench import bench_jobs
+
+    jobs = bench_jobs(["SingularApproach/tiny"], policies_dir=tmp_path)
+    assert [(j.env_id, j.name, j.trace) for j in jobs] == [(ENV, "SingularApproach/tiny", False)]
+    assert len(bench_jobs(policies_dir=tmp_path)) == len(bench_jobs(learned=False)) + 1
+
+
+# ---------------------------------------------------------------------------- figures
+def synthetic_trace(name: str, seconds: float = 0.6) -> dict[str, np.ndarray]:
+    """A trace dict of the env's layout, made up (1 kHz physics, 50 Hz policy)."""
+    t = np.arange(int(seconds * 1000)) * 1e-3
+    p = t[::20]
+    ref = np.stack([0.85 + 0.2 * np.cos(t), 0.2 * np.sin(t), np.full_like(t, 0.5)], axis=1)
+    pos = ref + 1e-3 * np.sin(7 * t)[:, None]
+    force = np.where(t > 0.2, 5.0 + 20.0 * np.exp(-(t - 0.2) / 0.02), 0.0) if name.startswith("polishing") else np.zeros_like(t)
+    return {
+        "time": t,
+        "position": pos,
+        "reference": ref,
+        "position_error_mm": 1e3 * np.linalg.norm(pos - ref, axis=1),
+        "orientation_error_deg": 0.1 * np.abs(np.sin(t)),
+        "normal_force_N": force,
+        "ft_force_z_N": -force + 0.1,
+        "torque_Nm": np.sin(t)[:, None] * np.arange(1, 7),
+        "q": np.cos(t)[:, None] * np.linspace(0.1, 0.6, 6),
+        "policy_time": p,
+        "clearance_mm": 100 - 50 * p,
+        "min_singular_value": 0.1 + 0.01 * p,
+    }
+
+
+FIGURE_VARIANTS = ["freemotion-3dof", "freemotion-6dof", "singular-plain", "singular-escape", "obstacle-off", "obstacle-on",
+                   "polishing-no-damping", "polishing-impact-damping", "polishing-eq4.19"]
+
+
+def test_plots_from_synthetic_traces(tmp_path: Path) -> None:
+    from js10_env.plots import draw_figures, load_trace, make_all_figures, save_trace
+
+    traces = {n: synthetic_trace(n) for n in FIGURE_VARIANTS}
+    recs = [_record(e, f"baseline:{i}", {m: [1.0, 2.0] for m in PRIMARY_METRICS[e]}) for i, e in enumerate(PRIMARY_METRICS)]
+    messages: list[str] = []
+    paths = draw_figures(traces, recs, tmp_path / "figs", log=messages.append)
+    assert len(paths) == 7
+    for p in paths:
+        assert p.suffix == ".png" and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # saved traces redraw the same figures; missing ones are skipped with a message
+    res = tmp_path / "res"
+    for n in ("singular-plain", "polishing-eq4.19"):
+        save_trace(res / "traces" / f"{n}.npz", traces[n], {"variant": n})
+    back, meta = load_trace(res / "traces" / "singular-plain.npz")
+    assert meta == {"variant": "singular-plain"} and np.array_equal(back["q"], traces["singular-plain"]["q"])
+    messages.clear()
+    paths = make_all_figures(res, log=messages.append)
+    assert sorted(p.name for p in paths) == ["fig5.17-5.19_impact.png", "fig5.20-5.23_polishing.png", "fig5.8-5.14_singular_approach.png"]
+    assert any("skipping" in m and "freemotion-3dof" in m for m in messages)
+    assert any("primary-metric" in m for m in messages)
+    assert draw_figures({}, [], tmp_path / "none", log=messages.append) == []
+
+
+# ---------------------------------------------------------------------------- README and bench
+def test_readme_marker_replacement(tmp_path: Path) -> None:
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\nbefore\n{README_START}\nold table\n{README_END}\nafter\n")
+    replace_readme_section(readme, "| new | table |\n")
+    text = readme.read_text()
+    assert text == f"# x\n\nbefore\n{README_START}\n| new | table |\n{README_END}\nafter\n"
+    replace_readme_section(readme, "| new | table |\n")  # idempotent
+    assert readme.read_text() == text
+    readme.write_text(f"no markers here\n{README_END}\n")
+    with pytest.raises(ConfigError, match=r"--readme .*README\.md.*missing: <!-- js10-bench:start -->"):
+        replace_readme_section(readme, "x")
+    with pytest.raises(ConfigError, match="no such file"):
+        check_readme_markers(tmp_path / "nope.md")
+
+
+def test_bench_one_variant(tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    readme = tmp_path / "README.md"
+    readme.write_text(f"top\n{README_START}\n{README_END}\nbottom\n")
+    rc = cli.main(["bench", "--only", VARIANT, "--episodes", "1", "--out", str(out), "--readme", str(readme), "--no-learned"])
+    assert rc == 0
+    recs = json.loads((out / "results.json").read_text())
+    assert isinstance(recs, list) and len(recs) == 1 and recs[0]["policy"] == f"baseline:{VARIANT}" and set(recs[0]) >= RECORD_KEYS
+    md = (out / "results.md").read_text()
+    assert f"`baseline:{VARIANT}`" in md
+    assert md.strip() in readme.read_text() and readme.read_text().startswith("top\n") and readme.read_text().endswith("bottom\n")
+    trace = np.load(out / "traces" / f"{VARIANT}.npz")
+    assert trace["q"].shape[1] == 6 and trace["time"].shape[0] == trace["q"].shape[0]
+    assert (out / "fig5.8-5.14_singular_approach.png").is_file() and (out / "primary_metrics.png").is_file()
+    thesis = json.loads((out / "thesis_setting.json").read_text())
+    assert thesis[0]["env_kwargs"]["thesis_setting"] is True
+    # the figures can be redrawn from what bench saved
+    assert cli.main(["plot", "--results", str(out), "--out", str(tmp_path / "redraw")]) == 0
+    assert (tmp_path / "redraw" / "fig5.8-5.14_singular_approach.png").is_file()
+    # bad names and missing markers fail before any simulation
+    assert cli.main(["bench", "--only", "nope", "--out", str(out)]) == 2
+    readme.write_text("no markers\n")
+    assert cli.main(["bench", "--only", VARIANT, "--out", str(out), "--readme", str(readme)]) == 2
