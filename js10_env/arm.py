@@ -375,7 +375,7 @@ def build_mjcf(
   <visual><global offwidth="1280" offheight="960"/><quality shadowsize="2048"/></visual>
   <worldbody>
     <light name="sun" pos="1 -1 3" dir="-0.3 0.3 -1" directional="true"/>
-    <geom name="floor" type="plane" size="3 3 0.1" rgba="0.85 0.87 0.9 1" contype="0" conaffinity="1"/>
+    <geom name="floor" type="box" size="3 3 0.05" pos="0 0 -0.05" rgba="0.85 0.87 0.9 1" contype="0" conaffinity="1"/>
 {pedestal}{bodies}{scene}
   </worldbody>
   <contact>

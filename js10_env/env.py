@@ -212,7 +212,9 @@ class JS10Env(gym.Env):
 
         spec = ArmSpec.js10(d1=d1)
         effects = plant_effects if plant_effects is not None else (PlantEffects.exact() if exact_plant else PlantEffects())
-        self.plant = Plant(spec, effects, scene=self.task.scene_xml(), surface_friction=self.task.surface_friction())
+        self.plant = Plant(
+            spec, effects, scene=self.task.scene_xml(), surface_friction=self.task.surface_friction(), sensors_every_step=isinstance(self.task, PolishingTask)
+        )
         self.model = AnalyticModel(spec, frame=self.task.frame)
         self.physics_dt = self.plant.timestep
         self.dt = self.physics_dt * frame_skip
@@ -246,6 +248,7 @@ class JS10Env(gym.Env):
         self._arm_geom_mask = np.zeros(m.ngeom, dtype=bool)
         self._arm_geom_mask[list(self.plant.arm_geoms)] = True
         self._segments = link_segments(m, self.plant.arm_geoms)
+        self._segment_frames = [self.model.frame_id_of(seg.frame) for seg in self._segments]
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
@@ -317,8 +320,7 @@ class JS10Env(gym.Env):
         d.qvel[:] = 0.0
         d.qacc[:] = 0.0
         mujoco.mj_inverse(self.plant.model, d)
-        mujoco.mj_rnePostConstraint(self.plant.model, d)
-        mujoco.mj_sensorAcc(self.plant.model, d)
+        self.plant.update_sensors()
         self.ft_tare = self.plant.ft_wrench_world()
         d.qacc[:] = qacc_saved
         mujoco.mj_forward(self.plant.model, d)
@@ -518,23 +520,41 @@ class JS10Env(gym.Env):
         self.last_torque = torques[done - 1].copy()
         return batch, terminated
 
-    def _psps(self, state: Any) -> tuple[list[np.ndarray], list[np.ndarray], list[float]]:
-        """World positions, translational Jacobians and radii of the PSPs: on every arm and tool
-        segment, the point closest to the obstacle's centre (eq. 4.5)."""
-        center = np.asarray(self.task.obstacle.center)  # type: ignore[attr-defined]
+    def _psps(self, state: Any, within: float = math.inf) -> tuple[list[np.ndarray], list[np.ndarray], list[float], float, float]:
+        """The PSPs of eq. 4.5: on every arm and tool segment, the point closest to the obstacle's
+        centre. Returns the world positions, translational Jacobians and radii of those whose
+        clearance is below ``within`` (Jacobians are only computed for them), the smallest
+        clearance and the fastest PSP speed among them. Uses the kinematics of the last
+        ``AnalyticModel.update`` (at ``state``)."""
+        obstacle = self.task.obstacle  # type: ignore[attr-defined]
+        center = np.asarray(obstacle.center)
+        pm, pd = self.model.model, self.model.data
+        pin.updateFramePlacements(pm, pd)
         points, jacs, radii = [], [], []
-        for seg in self._segments:
-            origin, rot = self.model.frame_pose(state.q, seg.frame)
-            offset = seg.closest_offset(rot.T @ (center - origin))
-            p, j = self.model.point_jacobian(state.q, seg.frame, offset)
-            points.append(p)
-            jacs.append(j)
-            radii.append(seg.radius)
-        return points, jacs, radii
+        worst, fastest = math.inf, 0.0
+        for seg, fid in zip(self._segments, self._segment_frames, strict=True):
+            pose = pd.oMf[fid].homogeneous
+            origin, rot = pose[:3, 3], pose[:3, :3]
+            r_world = rot.dot(seg.closest_offset(rot.T.dot(center - origin)))
+            point = origin + r_world
+            diff = point - center
+            clearance = math.sqrt(float(diff.dot(diff))) - obstacle.radius - seg.radius
+            worst = min(worst, clearance)
+            if clearance < within:
+                jac = pin.getFrameJacobian(pm, pd, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                jv = jac[:3] - pin.skew(r_world).dot(jac[3:])  # v_point = v + omega x r
+                points.append(point)
+                jacs.append(jv)
+                radii.append(seg.radius)
+                v = jv.dot(state.qd)
+                fastest = max(fastest, math.sqrt(float(v.dot(v))))
+        return points, jacs, radii, worst, fastest
 
     def _obstacle_torque(self, state: Any) -> np.ndarray:
         """Gamma_o of eq. 4.6 from the PSPs' potentials (eq. 4.7); projected by N^T in the OSC."""
-        points, jacs, radii = self._psps(state)
+        points, jacs, radii, _, _ = self._psps(state, within=self.obstacle_influence)
+        if not points:
+            return np.zeros(state.qd.shape[0])
         torque, _ = obstacle_avoidance_torque(points, jacs, radii, state.mass_matrix_inv, self.task.obstacle, self.obstacle_gain, self.obstacle_influence)  # type: ignore[attr-defined]
         return torque
 
@@ -558,12 +578,8 @@ class JS10Env(gym.Env):
         computed when the smallest PSP clearance, less the distance the fastest PSP can cover in
         one policy step at three times its present speed plus 0.05 m, is inside it.
         """
-        state = self.state
-        obstacle = self.task.obstacle  # type: ignore[attr-defined]
-        center = np.asarray(obstacle.center)
-        points, jacs, radii = self._psps(state)
-        worst = min(float(np.linalg.norm(p - center)) - obstacle.radius - r for p, r in zip(points, radii, strict=True))
-        fastest = max(float(np.linalg.norm(j.dot(state.qd))) for j in jacs)
+        self.model.update(self.state.q, self.state.qd, check=False)  # kinematics at the present state
+        _, _, _, worst, fastest = self._psps(self.state)
         return worst - (3.0 * fastest * self.dt + 0.05) < self.obstacle_influence
 
     def _trace_physics_step(self, t: float, state: Any, reference: np.ndarray, out: Any) -> None:

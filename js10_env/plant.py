@@ -51,6 +51,9 @@ class Plant:
         scene: extra MJCF in the world body (workpiece, obstacle, markers).
         timestep: physics step (s).
         surface_friction: Coulomb friction of the pad on a frictionless surface geom of ``scene``.
+        sensors_every_step: compute the F/T sensor in every ``mj_step`` (needed when a controller
+            reads it at the physics rate); False skips it there and computes it on demand in
+            :meth:`ft_wrench_world` (about 20 % of a step saved).
     """
 
     def __init__(
@@ -60,6 +63,7 @@ class Plant:
         scene: str = "",
         timestep: float = 0.001,
         surface_friction: SurfaceFriction | None = None,
+        sensors_every_step: bool = True,
     ) -> None:
         self.spec = spec
         self.effects = effects if effects is not None else PlantEffects()
@@ -77,6 +81,10 @@ class Plant:
             self._torque_adr = self.model.sensor("ft_torque").adr[0]
         self.torque_limit = np.array(spec.torque_limit)
         self.surface_friction = surface_friction
+        self._sensor_bit = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        self.sensors_every_step = sensors_every_step
+        if not sensors_every_step:
+            self.model.opt.disableflags |= self._sensor_bit
         if surface_friction is not None:
             self._friction_geoms = (self.model.geom(surface_friction.geom).id, self.model.geom(surface_friction.pad_geom).id)
             self._pad_body = int(self.model.geom_bodyid[self._friction_geoms[1]])
@@ -158,11 +166,27 @@ class Plant:
         """
         if not self.has_ft:
             raise InputError("this arm has no F/T sensor (tool=None)")
+        if not self.sensors_every_step:
+            self.update_sensors(forward=True)
         rot = self.data.site_xmat[self.ft_site].reshape(3, 3)
         sd = self.data.sensordata
         f = rot @ sd[self._force_adr : self._force_adr + 3]
         t = rot @ sd[self._torque_adr : self._torque_adr + 3]
         return np.concatenate([f, t])
+
+    def update_sensors(self, forward: bool = False) -> None:
+        """Compute the F/T sensor, also when it is skipped in ``mj_step``: with ``forward`` at the
+        present (qpos, qvel) through ``mj_forward``; otherwise from the derived quantities already
+        in ``data`` (right after an ``mj_forward`` or ``mj_inverse``)."""
+        m, d = self.model, self.data
+        flags = int(m.opt.disableflags)
+        m.opt.disableflags = flags & ~self._sensor_bit
+        if forward:
+            mujoco.mj_forward(m, d)
+        else:
+            mujoco.mj_rnePostConstraint(m, d)
+            mujoco.mj_sensorAcc(m, d)
+        m.opt.disableflags = flags
 
     def step_ok(self) -> bool:
         """False if the state went non-finite or the solver warned of instability."""

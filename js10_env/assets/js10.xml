@@ -4,7 +4,7 @@
   <visual><global offwidth="1280" offheight="960"/><quality shadowsize="2048"/></visual>
   <worldbody>
     <light name="sun" pos="1 -1 3" dir="-0.3 0.3 -1" directional="true"/>
-    <geom name="floor" type="plane" size="3 3 0.1" rgba="0.85 0.87 0.9 1" contype="0" conaffinity="1"/>
+    <geom name="floor" type="box" size="3 3 0.05" pos="0 0 -0.05" rgba="0.85 0.87 0.9 1" contype="0" conaffinity="1"/>
     <geom name="pedestal" type="cylinder" fromto="0 0 0 0 0 0.37" size="0.16" rgba="0.3 0.3 0.32 1" contype="0" conaffinity="1"/>
         <body name="link1" pos="0 -0 0.48999999999999999" quat="1 0 0 0">
             <inertial pos="0 0 0" mass="1.0000000000000001e-09" diaginertia="0.17499999999999999 0.17499999999999999 0.34999999999999998"/>
