@@ -9,7 +9,6 @@ scaling by :func:`thesis_action`; see README, "Baselines", for how they were cho
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,27 +21,12 @@ from js10_env.errors import ConfigError
 def thesis_action(env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0) -> np.ndarray:
     """The env action for zero offsets, stiffness ``kp`` (1/s^2) on every motion axis, damping
     ratio ``damping_ratio``, and for Polishing the eq. 4.19 gain ``kd_approach`` and the
-    after-impact gain ``kd_contact`` (1/s). Values outside the env's ranges raise ConfigError."""
+    after-impact gain ``kd_contact`` (1/s) (:meth:`js10_env.env.JS10Env.action_for`). Values
+    outside the env's ranges raise ConfigError. Not for an env in residual mode."""
     u = env.unwrapped
-    a = np.zeros(u.action_space.shape, dtype=np.float32)
-    if u.action_mode == "fixed_gains":
-        return a
-    lo, hi = u.log_k
-    if not math.exp(lo) * (1 - 1e-9) <= kp <= math.exp(hi) * (1 + 1e-9):
-        raise ConfigError(f"kp must be within the env's stiffness_range {math.exp(lo):g}..{math.exp(hi):g}, got {kp!r}")
-    zlo, zhi = u.zeta_range
-    if not zlo <= damping_ratio <= zhi:
-        raise ConfigError(f"damping_ratio must be within {zlo:g}..{zhi:g}, got {damping_ratio!r}")
-    k = u.n_offsets
-    a[k : 2 * k] = min(max(2.0 * (math.log(kp) - lo) / (hi - lo) - 1.0, -1.0), 1.0)
-    a[2 * k] = 2.0 * (damping_ratio - zlo) / (zhi - zlo) - 1.0
-    if u.is_polishing:
-        for name, value in (("kd_approach", kd_approach), ("kd_contact", kd_contact)):
-            if not 0.0 <= value <= u.kd_max:
-                raise ConfigError(f"{name} must be within 0..{u.kd_max:g} (the env's kd_max), got {value!r}")
-        a[2 * k + 2] = 2.0 * kd_approach / u.kd_max - 1.0
-        a[2 * k + 3] = 2.0 * kd_contact / u.kd_max - 1.0
-    return np.clip(a, -1.0, 1.0)
+    if getattr(u, "residual_base", None) is not None:
+        raise ConfigError("thesis_action needs an env without residual_base (its actions are residuals)")
+    return u.action_for(kp, damping_ratio, kd_approach, kd_contact)
 
 
 class ThesisPolicy:
@@ -82,12 +66,16 @@ class BaselineVariant:
         return ThesisPolicy(env, **self.gains)
 
 
-# Provisional gains, to be replaced by the sweep of benchmarks/tune_baselines.py.
-_FREE_KP = 2500.0
-_SINGULAR_KP = 400.0
-_POLISH_KP = 1600.0
-_KD_IMPACT = 60.0
-_KD_APPROACH = 60.0
+# Chosen by the sweep of benchmarks/tune_baselines.py on tuning seeds (2_000_000 + i), rule per
+# task printed there; README "Baselines" gives the numbers. kp = 2500 is the top of the env's
+# stiffness range: the stiffest setting the action space allows tracked best on every motion task.
+_FREE_KP = 2500.0  # FreeMotion 3-DOF 0.61 mm, 6-DOF 0.21 mm (kp 400: 3.7 / 1.3 mm)
+_SINGULAR_KP = 400.0  # settles in every episode, fastest; kp 900 fails to settle 2 of 3
+_POLISH_KP = 2500.0  # path RMSE 0.33 mm (kp 1600: 0.50 mm), impact unchanged
+_KD_IMPACT = 100.0  # rebound peak 18 N (Kd 20: 75 N); the first peak cannot change (1.4 kN)
+_KD_APPROACH = 60.0  # eq. 4.19: impact 40 N at 2.8 s; Kd 80 gives 34 N but 3.7 s (budget 3 s)
+_LITERAL = {"inertia_inverse": "plain", "compensate_null_space_bias": False}
+"""The thesis's literal law for SingularApproach: plain inverse, Gamma = J^T F + N^T Gamma_0."""
 
 _VARIANTS = (
     BaselineVariant(
@@ -99,7 +87,7 @@ _VARIANTS = (
     BaselineVariant(
         "singular-plain",
         "JS10/SingularApproach-v0",
-        {"osc": {"null_space_dissipation": 0.0, "singularity_gain": 0.0, "inertia_inverse": "plain"}},
+        {"osc": {**_LITERAL, "null_space_dissipation": 0.0, "singularity_gain": 0.0}},
         "motion law only: no null-space torque, plain Lambda inverse",
         "Fig. 5.8-5.10",
         {"kp": _SINGULAR_KP},
@@ -107,7 +95,7 @@ _VARIANTS = (
     BaselineVariant(
         "singular-dissipation",
         "JS10/SingularApproach-v0",
-        {"osc": {"null_space_dissipation": 10.0, "singularity_gain": 0.0, "inertia_inverse": "plain"}},
+        {"osc": {**_LITERAL, "null_space_dissipation": 10.0, "singularity_gain": 0.0}},
         "eq. 4.3 with the dissipative term only (no escape potential), plain inverse",
         "Fig. 5.11-5.14 (ablation)",
         {"kp": _SINGULAR_KP},
@@ -115,7 +103,7 @@ _VARIANTS = (
     BaselineVariant(
         "singular-escape",
         "JS10/SingularApproach-v0",
-        {"osc": {"null_space_dissipation": 10.0, "singularity_gain": 200.0, "inertia_inverse": "plain"}},
+        {"osc": {**_LITERAL, "null_space_dissipation": 10.0, "singularity_gain": 200.0}},
         "eq. 4.3-4.4: dissipation plus the escape potential, plain inverse",
         "Fig. 5.11-5.14",
         {"kp": _SINGULAR_KP},

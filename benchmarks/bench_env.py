@@ -1,6 +1,8 @@
-"""Env steps per second with random actions, per task, in one process and in SubprocVecEnv(2).
+"""Env speed per task with random actions: env steps/s in one process and with two envs in SB3's
+SubprocVecEnv, the controlled physics steps/s that makes (x frame_skip = 20: model update, OSC,
+mj_step and bookkeeping at 1 kHz), and its ratio to raw mj_step of the same plant, in one run.
 
-Run: python benchmarks/bench_env.py [--steps N]. Physics steps per env step: 20.
+Run: python benchmarks/bench_env.py [--steps 1000] [--repeats 3] (best of the repeats).
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ import argparse
 import time
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
 import js10_env
@@ -23,7 +26,9 @@ def _single(env_id: str, steps: int) -> float:
         _, _, terminated, truncated, _ = env.step(env.action_space.sample())
         if terminated or truncated:
             env.reset()
-    return steps / (time.perf_counter() - t)
+    rate = steps / (time.perf_counter() - t)
+    env.close()
+    return rate
 
 
 def _subproc(env_id: str, steps: int) -> float:
@@ -32,22 +37,40 @@ def _subproc(env_id: str, steps: int) -> float:
 
     venv = make_vec_env(env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
     venv.reset()
-    actions = np.zeros((2, *venv.action_space.shape), dtype=np.float32)
+    rng = np.random.default_rng(0)
+    shape = (2, *venv.action_space.shape)
     t = time.perf_counter()
     for _ in range(steps // 2):
-        venv.step(actions)
+        venv.step(rng.uniform(-1.0, 1.0, shape).astype(np.float32))
     rate = 2 * (steps // 2) / (time.perf_counter() - t)
     venv.close()
+    return rate
+
+
+def _raw_mj_step(env_id: str, steps: int) -> float:
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    m, d = env.unwrapped.plant.model, env.unwrapped.plant.data
+    t = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    rate = steps / (time.perf_counter() - t)
+    env.close()
     return rate
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=1000)
-    steps = parser.parse_args().steps
-    print(f"{'env id':28s} {'1 process':>12s} {'2 x Subproc':>12s}  (env steps/s; x20 for physics steps/s)")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    print(f"{'env id':28s} {'env/s 1 proc':>12s} {'env/s 2 Subproc':>15s} {'physics/s':>10s} {'raw mj_step/s':>14s} {'ratio':>6s}")
     for env_id in js10_env.ENV_IDS:
-        print(f"{env_id:28s} {_single(env_id, steps):12.0f} {_subproc(env_id, steps):12.0f}")
+        single = max(_single(env_id, args.steps) for _ in range(args.repeats))
+        sub = max(_subproc(env_id, args.steps) for _ in range(args.repeats))
+        raw = max(_raw_mj_step(env_id, 20 * args.steps) for _ in range(args.repeats))
+        physics = 20 * single
+        print(f"{env_id:28s} {single:12.0f} {sub:15.0f} {physics:10.0f} {raw:14.0f} {physics / raw:6.2f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -31,6 +31,9 @@ LINK_NAMES: tuple[str, ...] = tuple(f"link{i}" for i in range(1, 7))
 TOOL_TIP_SITE = "tool_tip"
 FLANGE_SITE = "flange"
 FT_SITE = "ft_sensor"
+JOINT_LIMIT_MARGIN = 1e-3
+"""A joint's limit constraint becomes active this close to its range (rad); the env ends the
+episode there (``joint_limit``), read cheaply from MuJoCo's count of active limits."""
 PAD_CENTER_SITE = "pad_center"
 """Centre of the spherical polishing pad: the operational point of force-controlled contact."""
 
@@ -347,7 +350,7 @@ def build_mjcf(
             f'{indent * (i + 1)}<body name="{LINK_NAMES[i - 1]}" pos="{_vec(pos)}" quat="{_quat_x(row.alpha)}">\n'
             f'{indent * (i + 2)}<inertial pos="{_vec(com)}" mass="{mass:.17g}" diaginertia="{_vec(link.inertia)}"/>\n'
             f'{indent * (i + 2)}<joint name="{JOINT_NAMES[i - 1]}" type="hinge" axis="0 0 1" '
-            f'range="{lo:.17g} {hi:.17g}" armature="{spec.rotor_inertia[i - 1]:.17g}" '
+            f'range="{lo:.17g} {hi:.17g}" margin="{JOINT_LIMIT_MARGIN:.17g}" armature="{spec.rotor_inertia[i - 1]:.17g}" '
             f'damping="{effects.joint_damping[i - 1]:.17g}" frictionloss="{effects.joint_friction[i - 1]:.17g}"/>\n'
             f"{geoms}\n{site}"
         )

@@ -129,6 +129,11 @@ class JS10Env(gym.Env):
         force_safety_limit: true contact force that ends the episode (N).
         terminate_on_collision: end the episode when the arm touches anything but the workpiece.
         record_trace: keep per-physics-step time series of the episode in :attr:`trace` (figures).
+        residual_base: thesis gains (``kp``, ``damping_ratio``, ``kd_approach``, ``kd_contact``, as
+            for :meth:`action_for`); then an action is a residual on that thesis action:
+            ``clip(action_for(**residual_base) + residual_scale * action, -1, 1)`` (residual RL).
+        residual_scale: scale of the residual, one value or one per action dimension (1: the
+            whole action box stays reachable; small values keep a dimension near the baseline).
         render_mode: ``rgb_array`` or ``human``.
     """
 
@@ -159,6 +164,8 @@ class JS10Env(gym.Env):
         force_safety_limit: float = 3000.0,
         terminate_on_collision: bool = True,
         record_trace: bool = False,
+        residual_base: dict[str, float] | None = None,
+        residual_scale: float | list[float] | tuple[float, ...] = 1.0,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -238,6 +245,14 @@ class JS10Env(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (size,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_SIZE,), dtype=np.float64)
         self.max_steps = int(round(self.task.duration / self.dt))
+        scale = np.asarray(residual_scale, dtype=float)
+        if scale.ndim == 0:
+            scale = np.full(self.action_space.shape, float(scale))
+        if scale.shape != self.action_space.shape or not np.all(np.isfinite(scale)) or np.any(scale < 0) or np.any(scale > 2):
+            raise ConfigError(f"residual_scale must be one value or {self.action_space.shape[0]} values in [0, 2], got {residual_scale!r}")
+        self.residual_scale = scale.copy()
+        self.residual_base = dict(residual_base) if residual_base is not None else None
+        self._residual_action = self.action_for(**self.residual_base).astype(np.float64) if self.residual_base is not None else None
 
         m = self.plant.model
         self.workpiece_geom = m.geom("workpiece").id if self.is_polishing else -1
@@ -254,9 +269,6 @@ class JS10Env(gym.Env):
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
         self._has_ft_noise = bool(self._ft_noise.any())
         self._offset_scale = np.array([max_position_offset if ax < 3 else max_rotation_offset for ax in self.task.motion_axes])
-        self._q_low = m.jnt_range[:, 0] + 1e-3
-        self._q_high = m.jnt_range[:, 1] - 1e-3
-        self._badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
         self._fromto = np.zeros(6)
         self.record_trace = record_trace
         self._trace: dict[str, list[Any]] = {}
@@ -334,6 +346,8 @@ class JS10Env(gym.Env):
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a}")
         a = np.clip(a, -1.0, 1.0)
+        if self._residual_action is not None:
+            a = np.clip(self._residual_action + self.residual_scale * a, -1.0, 1.0)
         self._apply_action(a)
         task = self.task
         batch, terminated = self._physics_steps()
@@ -382,6 +396,31 @@ class JS10Env(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
+
+    def action_for(self, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0) -> np.ndarray:
+        """The action (of the plain action space, before any residual) for zero offsets,
+        stiffness ``kp`` (1/s^2) on every motion axis, damping ratio ``damping_ratio`` and, for
+        Polishing, the eq. 4.19 gain ``kd_approach`` and the after-impact gain ``kd_contact``
+        (1/s): the thesis controller as an action. Values outside the env's ranges raise."""
+        a = np.zeros(self.action_space.shape, dtype=np.float32)
+        if self.action_mode == "fixed_gains":
+            return a
+        lo, hi = self.log_k
+        if not math.exp(lo) * (1 - 1e-9) <= kp <= math.exp(hi) * (1 + 1e-9):
+            raise ConfigError(f"kp must be within the env's stiffness_range {math.exp(lo):g}..{math.exp(hi):g}, got {kp!r}")
+        zlo, zhi = self.zeta_range
+        if not zlo <= damping_ratio <= zhi:
+            raise ConfigError(f"damping_ratio must be within {zlo:g}..{zhi:g}, got {damping_ratio!r}")
+        k = self.n_offsets
+        a[k : 2 * k] = min(max(2.0 * (math.log(kp) - lo) / (hi - lo) - 1.0, -1.0), 1.0)
+        a[2 * k] = 2.0 * (damping_ratio - zlo) / (zhi - zlo) - 1.0
+        if self.is_polishing:
+            for name, value in (("kd_approach", kd_approach), ("kd_contact", kd_contact)):
+                if not 0.0 <= value <= self.kd_max:
+                    raise ConfigError(f"{name} must be within 0..{self.kd_max:g} (the env's kd_max), got {value!r}")
+            a[2 * k + 2] = 2.0 * kd_approach / self.kd_max - 1.0
+            a[2 * k + 3] = 2.0 * kd_contact / self.kd_max - 1.0
+        return np.clip(a, -1.0, 1.0)
 
     # ------------------------------------------------------------------ internals
     def _apply_action(self, a: np.ndarray) -> None:
@@ -437,8 +476,10 @@ class JS10Env(gym.Env):
         noise = self.np_random.standard_normal((n_steps, 6)) * self._ft_noise if polishing and self._has_ft_noise else None
         six_axes = len(task.task_axes) == 6
         avoid = self.obstacle_avoidance and self._obstacle_near()
-        limit = plant.torque_limit
-        lo_q, hi_q = self._q_low, self._q_high
+        limit, neg_limit = plant.torque_limit, -plant.torque_limit
+        warnings = d.warning.number  # a live view of MuJoCo's warning counters
+        bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        bad_count = int(warnings[bad_qacc])
         positions = np.empty((n_steps, 3))
         torques = np.empty((n_steps, 6))
         speeds = np.empty(n_steps)
@@ -467,7 +508,7 @@ class JS10Env(gym.Env):
             if avoid:
                 null_torque = self._obstacle_torque(state)
             out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt)
-            np.clip(out.torque, -limit, limit, out=d.ctrl)
+            np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
             torques[i] = d.ctrl
             positions[i] = state.position
             twist = state.twist
@@ -481,7 +522,8 @@ class JS10Env(gym.Env):
             self.physics_step_count += 1
             done = i + 1
             qv = float(d.qvel.dot(d.qvel))
-            if not (qv < 2500.0) or int(d.warning[self._badqacc].number) > 0:  # NaN, > 50 rad/s or a solver blow-up
+            # NaN or > 50 rad/s, or MuJoCo reset the data after a bad acceleration
+            if not (qv < 2500.0) or warnings[bad_qacc] != bad_count:
                 self.terminated_reason = "unstable_simulation"
                 terminated = True
                 done = i  # this step's outcome is not a valid measurement
@@ -493,8 +535,7 @@ class JS10Env(gym.Env):
                 if reason:
                     self.terminated_reason, terminated = reason, True
                     break
-            q = d.qpos
-            if ((q < lo_q) | (q > hi_q)).any():
+            if d.nl:  # a joint within JOINT_LIMIT_MARGIN of its range
                 self.terminated_reason, terminated = "joint_limit", True
                 break
             if normal[i] > self.force_safety_limit:

@@ -203,3 +203,22 @@ def test_surface_friction_opposes_sliding_with_mu_times_the_normal_force() -> No
     twist = env.state.twist[:3]
     assert np.linalg.norm(tangential) == pytest.approx(0.3 * env.normal_force, rel=0.05)
     assert float(tangential.dot(twist)) < 0.0
+
+
+def test_residual_mode_starts_at_the_thesis_action() -> None:
+    """A zero residual is the thesis action itself (to the bit); scales are per dimension."""
+    base = {"kp": 2500.0, "kd_approach": 60.0}
+    plain = JS10Env(task="Polishing")
+    residual = JS10Env(task="Polishing", residual_base=base, residual_scale=0.5)
+    o1, _ = plain.reset(seed=4)
+    o2, _ = residual.reset(seed=4)
+    thesis = plain.action_for(**base)
+    for _ in range(5):
+        o1, r1, *_ = plain.step(thesis)
+        o2, r2, *_ = residual.step(np.zeros(residual.action_space.shape))
+    assert np.array_equal(o1, o2) and r1 == r2
+    assert np.array_equal(residual.offsets, plain.offsets)
+    with pytest.raises(ConfigError, match="residual_scale"):
+        JS10Env(task="FreeMotion", residual_base={"kp": 400.0}, residual_scale=[0.5, 0.5])
+    with pytest.raises(ConfigError, match="kp must be within"):
+        JS10Env(task="FreeMotion", residual_base={"kp": 1e6})

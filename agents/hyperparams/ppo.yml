@@ -10,6 +10,7 @@
 # periodic evaluations; Polishing's env is ~2x slower per step, hence 300k there (~35 min).
 # One rollout = n_steps * n_envs = 2048 samples; batch_size divides it.
 # log_std_init -1: initial action std 0.37 on the [-1, 1] box (std 1 would mostly clip).
+# ortho_init: SB3 scales the action head by 0.01, so a fresh residual policy acts as the baseline.
 
 JS10/FreeMotion-v0: &ppo-defaults
   n_timesteps: 400000
@@ -25,15 +26,25 @@ JS10/FreeMotion-v0: &ppo-defaults
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
-  env_kwargs: {}
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+  # Residual RL: actions are residuals on the tuned thesis action (baselines/thesis.py), so a
+  # fresh policy starts at the baseline and training improves on it.
+  # residual_scale per action dimension: offsets (3) +-5 mm, stiffness (3) and zeta at half range.
+  env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.25, 0.25, 0.25, 0.5, 0.5, 0.5, 0.5]}
 
 JS10/SingularApproach-v0:
   <<: *ppo-defaults
+  env_kwargs: {residual_base: {kp: 400.0}, residual_scale: [0.25, 0.25, 0.25, 0.5, 0.5, 0.5, 0.5]}
 
 JS10/ObstacleCircling-v0:
   <<: *ppo-defaults
+  env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.25, 0.25, 0.25, 0.5, 0.5, 0.5, 0.5]}
 
 JS10/Polishing-v0:
   <<: *ppo-defaults
   n_timesteps: 300000
+  # offsets (5: x, y, rx, ry, rz) +-2 mm / +-0.01 rad, stiffness (5) and zeta at a quarter range,
+  # force offset at half, the two damping gains over their whole range.
+  env_kwargs:
+    residual_base: {kp: 2500.0, kd_approach: 60.0}
+    residual_scale: [0.1, 0.1, 0.1, 0.1, 0.1, 0.25, 0.25, 0.25, 0.25, 0.25, 0.25, 0.5, 1.0, 1.0]

@@ -1,0 +1,135 @@
+"""The thesis's results (chapter 5), measured in our simulation with the scripted baselines.
+
+Each test runs the baseline variants of :mod:`baselines.thesis` on their task and checks what
+the thesis reports, or, where our simulation shows something else, what it does show (README,
+"Baselines", explains each difference). Bounds are about 2x the measured values, so that the
+tests fail when the behaviour changes, not when a number moves in its last digit.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import js10_env  # noqa: F401 - registers the ids
+from baselines import BASELINES, get_variant, thesis_action, variants_for
+from js10_env.control.osc import euler_rate_matrix, euler_zxz
+from js10_env.errors import ConfigError, InputError
+from js10_env.evaluation import evaluate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def thesis_episode(name: str, **extra: object) -> tuple[dict[str, float], dict, gym.Env]:
+    """One episode of a baseline variant in the thesis's exact setting (realistic plant)."""
+    variant = get_variant(name)
+    env = gym.make(variant.env_id, **{**variant.env_kwargs, "thesis_setting": True, "record_trace": True, **extra})
+    policy = variant.make_policy(env)
+    obs, _ = env.reset(seed=0)
+    while True:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    return info["episode_metrics"], info, env
+
+
+def test_every_task_has_baselines_and_they_are_valid_actions() -> None:
+    for env_id in js10_env.ENV_IDS:
+        variants = variants_for(env_id)
+        assert variants, env_id
+        for v in variants:
+            env = gym.make(env_id, **v.env_kwargs)
+            action, state = v.make_policy(env).predict(env.reset(seed=0)[0])
+            assert state is None and env.action_space.contains(action)
+            batch, _ = v.make_policy(env).predict(np.zeros((3, *env.observation_space.shape)))
+            assert batch.shape == (3, *env.action_space.shape)
+            env.close()
+    with pytest.raises(ConfigError, match="known"):
+        get_variant("polishing-magic")
+    with pytest.raises(ConfigError, match="kp must be within"):
+        thesis_action(gym.make("JS10/FreeMotion-v0"), kp=1e5)
+
+
+def test_freemotion_tracks_the_circles_and_six_axes_track_better_here() -> None:
+    """Thesis Fig. 5.2-5.7. Bound: 3-axis RMSE < 1.2 mm (measured 0.6 mm). The thesis reports a
+    larger 6-axis error; ours is smaller (README explains: the 6-axis task controls every joint,
+    so no null-space motion is left to friction, and the rotation-vector error has no
+    singularity). The thesis's ZXZ Euler angles are singular exactly at its 6-axis orientation
+    (tool parallel to the base frame, theta = 0), a likely cause of its larger error."""
+    m3, _, _ = thesis_episode("freemotion-3dof")
+    m6, _, _ = thesis_episode("freemotion-6dof")
+    assert m3["position_rmse_mm"] < 1.2
+    assert m6["position_rmse_mm"] < 0.6 and m6["orientation_rmse_deg"] < 0.2
+    assert m6["position_rmse_mm"] < m3["position_rmse_mm"]
+    with pytest.raises(InputError, match="singular"):
+        euler_rate_matrix(euler_zxz(np.eye(3)))
+
+
+def test_singular_approach_without_null_space_torque_drifts_and_eq_4_3_settles() -> None:
+    """Thesis Fig. 5.8-5.14. With no null-space torque at all, the redundant joints are left to
+    drift: on the exact plant the wrist runs into its joint limit. With eq. 4.3 (dissipation)
+    the flange settles within 5 mm and the wrist stays in range; the escape potential adds little."""
+    plain, info_plain, _ = thesis_episode("singular-plain", exact_plant=True)
+    dissipation, info_dis, _ = thesis_episode("singular-dissipation", exact_plant=True)
+    escape, _, _ = thesis_episode("singular-escape", exact_plant=True)
+    assert info_plain.get("termination") == "joint_limit"
+    assert "termination" not in info_dis and dissipation["settled"] == 1.0
+    assert dissipation["wrist_drift_deg"] < plain["wrist_drift_deg"]
+    assert escape["settled"] == 1.0 and abs(escape["settling_time_s"] - dissipation["settling_time_s"]) < 0.05
+    # On the realistic plant (joint damping and friction) over evaluation seeds: eq. 4.3 always settles.
+    result = evaluate("JS10/SingularApproach-v0", "baseline:singular-dissipation", episodes=3)
+    assert result.metrics["settled"]["mean"] == 1.0 and result.metrics["final_error_mm"]["mean"] < 5.0
+
+
+def test_obstacle_potential_fields_keep_the_links_clear_and_without_them_the_arm_hits() -> None:
+    """Thesis 5.3 (Fig. 5.15-5.16): the sphere sits where the forearm sweeps."""
+    off, info_off, _ = thesis_episode("obstacle-off")
+    on, info_on, env = thesis_episode("obstacle-on")
+    assert info_off["termination"] == "collision_with_obstacle" and off["collision_count"] >= 1
+    assert "termination" not in info_on and on["collision_count"] == 0
+    assert on["min_clearance_mm"] > 5.0
+    assert on["position_rmse_mm"] < 1.5  # the potential acts in the null space: tracking unharmed
+    clearance = env.unwrapped.trace["clearance_mm"]
+    assert np.all(clearance[np.isfinite(clearance)] > 0)
+
+
+def test_polishing_force_converges_and_the_damping_variants_order_the_impacts() -> None:
+    """Thesis 5.4-5.5 (Fig. 5.17-5.23). The normal force converges to 5 N within 0.5 N. Eq. 4.19
+    cuts the impact peak more than 10x at the cost of a slower approach. Impact-triggered damping
+    (eq. 4.18) cannot lower the first peak on a stiff surface (it is over within a step or two of
+    the detection) but it cuts the rebound that follows; README, "Baselines", explains."""
+    none, _, _ = thesis_episode("polishing-no-damping")
+    impact, _, _ = thesis_episode("polishing-impact-damping")
+    ramp, _, env = thesis_episode("polishing-eq4.19")
+    trace = env.unwrapped.trace
+    last_second = trace["time"] > trace["time"][-1] - 1.0
+    assert abs(float(np.mean(trace["normal_force_N"][last_second])) - 5.0) < 0.5
+    assert ramp["force_rmse_N"] < 1.0 and ramp["contact_lost_fraction"] == 0.0
+    assert none["impact_peak_N"] > 10 * ramp["impact_peak_N"]
+    assert impact["impact_peak_N"] == pytest.approx(none["impact_peak_N"], rel=0.05)
+    assert impact["rebound_peak_N"] < 0.5 * none["rebound_peak_N"]
+    assert ramp["time_to_contact_s"] > 2 * none["time_to_contact_s"]
+    for m in (none, impact, ramp):
+        assert math.isfinite(m["time_to_contact_s"]) and m["path_rmse_mm"] < 2.0
+
+
+def test_readme_table_is_the_one_bench_wrote() -> None:
+    """The README's score block is results/results.md as ``js10 bench --readme`` wrote it."""
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(r"<!-- js10-bench:start -->\n(.*?)<!-- js10-bench:end -->", readme, re.S)
+    assert block is not None, "README lacks the js10-bench markers"
+    results_md = ROOT / "results" / "results.md"
+    assert results_md.is_file(), "run: js10 bench --readme README.md"
+    assert block.group(1).strip() == results_md.read_text().strip()
+
+
+def test_variant_names_are_unique_and_documented() -> None:
+    readme = (ROOT / "README.md").read_text()
+    for name in BASELINES:
+        assert f"`{name}`" in readme, f"README does not document baseline {name}"
