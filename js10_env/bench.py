@@ -16,6 +16,7 @@ with results.md, so the README's table is regenerated, never typed in::
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -152,6 +153,106 @@ def _worker(kind: str, job: BenchJob, episodes: int, seed: int) -> EvalResult:
     return _run_job(job, episodes, seed, log) if kind == "eval" else _run_trace(job, seed)
 
 
+def pool_seeds(records: Sequence[EvalResult]) -> list[EvalResult]:
+    """Add, after the rows of each learned policy trained with several seeds (names ending in
+    ``_seed<S>``), one pooled row: all its episodes from every seed aggregated together, so the
+    interval covers both the training-seed and the episode spread."""
+    import re
+
+    from js10_env.evaluation import aggregate
+
+    out: list[EvalResult] = []
+    groups: dict[tuple[str, str], list[EvalResult]] = {}
+    for r in records:
+        match = re.match(r"(.*)_seed\d+(\.zip)?$", r.policy)
+        key = (r.env_id, match.group(1)) if match and not r.policy.startswith("baseline:") else None
+        out.append(r)
+        if key is None:
+            continue
+        groups.setdefault(key, []).append(r)
+        members = groups[key]
+        later = [x for x in records[records.index(r) + 1 :] if x.env_id == r.env_id and re.match(re.escape(key[1]) + r"_seed\d+(\.zip)?$", x.policy)]
+        if later or len(members) < 2:
+            continue
+        names = sorted({n for m in members for n in m.per_episode})
+        per_episode = {n: [v for m in members for v in m.per_episode.get(n, [math.nan] * m.episodes)] for n in names}
+        out.append(
+            EvalResult(
+                env_id=r.env_id,
+                policy=f"{key[1]} ({len(members)} seeds pooled)",
+                episodes=sum(m.episodes for m in members),
+                seed=members[0].seed,
+                env_kwargs=members[0].env_kwargs,
+                metrics={n: aggregate(v) for n, v in per_episode.items()},
+                per_episode=per_episode,
+                success_rate=sum(m.success_rate * m.episodes for m in members) / sum(m.episodes for m in members),
+                wall_time_s=sum(m.wall_time_s for m in members),
+            )
+        )
+    return out
+
+
+#: The best thesis variant each learned policy must beat, and the issue's criteria:
+#: (metric, rule) with rule "lower" (95 % intervals do not overlap, learned below), "not_higher"
+#: (learned mean within or below the baseline's interval), "no_later" (learned mean <= baseline
+#: mean), "at_least" (learned mean >= baseline mean), "zero" (learned mean == 0).
+BEAT_CRITERIA: dict[str, tuple[str, tuple[tuple[str, str], ...]]] = {
+    "JS10/FreeMotion-v0": ("baseline:freemotion-3dof", (("position_rmse_mm", "lower"),)),
+    "JS10/SingularApproach-v0": ("baseline:singular-escape", (("settled", "at_least"), ("settling_time_s", "lower"), ("peak_torque_Nm", "lower"))),
+    "JS10/ObstacleCircling-v0": (
+        "baseline:obstacle-on",
+        (("position_rmse_mm", "lower"), ("collision_count", "zero"), ("min_clearance_mm", "at_least")),
+    ),
+    "JS10/Polishing-v0": (
+        "baseline:polishing-eq4.19",
+        (("impact_peak_N", "lower"), ("time_to_contact_s", "no_later"), ("force_rmse_N", "lower"), ("path_rmse_mm", "not_higher")),
+    ),
+}
+
+
+def _criterion_met(rule: str, learned: dict[str, float], base: dict[str, float]) -> bool:
+    if rule == "lower":
+        return learned["ci95_high"] < base["ci95_low"]
+    if rule == "not_higher":
+        return learned["mean"] <= base["ci95_high"]
+    if rule == "no_later":
+        return learned["mean"] <= base["mean"]
+    if rule == "at_least":
+        return learned["mean"] >= base["mean"]
+    if rule == "zero":
+        return learned["mean"] == 0.0
+    raise ValueError(f"unknown rule {rule!r}")
+
+
+def verdict_markdown(records: Sequence[EvalResult]) -> str:
+    """Per task: does the learned policy (pooled over its seeds when there are several) beat the
+    best thesis variant on the issue's criteria? Computed from the records, never typed in."""
+    lines: list[str] = []
+    for env_id, (base_spec, criteria) in BEAT_CRITERIA.items():
+        base = next((r for r in records if r.env_id == env_id and r.policy == base_spec), None)
+        learned = [r for r in records if r.env_id == env_id and not r.policy.startswith("baseline:")]
+        pooled = [r for r in learned if r.policy.endswith("seeds pooled)")]
+        candidates = pooled or learned
+        if base is None or not candidates:
+            continue
+        for r in candidates:
+            cells, ok = [], True
+            for metric, rule in criteria:
+                lm, bm = r.metrics.get(metric), base.metrics.get(metric)
+                if not lm or not bm or any(math.isnan(float(lm.get(k, math.nan))) for k in ("mean", "ci95_low", "ci95_high")):
+                    cells.append(f"{metric}: n/a")
+                    ok = False
+                    continue
+                met = _criterion_met(rule, lm, bm)
+                ok &= met
+                cells.append(f"{metric} ({rule.replace('_', ' ')}): {lm['mean']:.4g} vs {bm['mean']:.4g} {'yes' if met else 'NO'}")
+            lines.append(f"| {env_id} | `{r.policy}` vs `{base_spec}` | {'; '.join(cells)} | **{'beats it' if ok else 'does not beat it'}** |")
+    if not lines:
+        return ""
+    head = "| task | learned vs best thesis variant | criteria (learned vs baseline mean) | verdict |\n|---|---|---|---|\n"
+    return "#### Does the learned policy beat the thesis controller?\n\n" + head + "\n".join(lines) + "\n"
+
+
 def results_markdown(records: Sequence[EvalResult], command: str, figures: Sequence[Path] = (), thesis: Sequence[EvalResult] = ()) -> str:
     """results.md: a note on how it was made, the score tables, the thesis-setting runs, the figure list."""
     lines = [
@@ -162,6 +263,9 @@ def results_markdown(records: Sequence[EvalResult], command: str, figures: Seque
         "",
         markdown_table(records, heading_level=4).rstrip(),
     ]
+    verdict = verdict_markdown(records)
+    if verdict:
+        lines += ["", verdict.rstrip()]
     if thesis:
         lines += [
             "",
@@ -237,7 +341,7 @@ def run_bench(
                 exc = fut.exception()
                 done(kind, job, exc if exc is not None else fut.result(), k)
 
-    records = [results[("eval", j.spec)] for j in jobs if ("eval", j.spec) in results]
+    records = pool_seeds([results[("eval", j.spec)] for j in jobs if ("eval", j.spec) in results])
     if not records:
         raise BenchError("every policy failed:\n  " + "\n  ".join(failures), failures)
     traced = [(j, results[("trace", j.spec)]) for j in jobs if ("trace", j.spec) in results]

@@ -52,7 +52,7 @@ OBS_LAYOUT: dict[str, tuple[int, int]] = {
     "position_error_dm": (36, 39),
     "orientation_error_rad": (39, 42),
     "ft_force_over_10N_ft_torque_Nm": (42, 48),
-    "task_distance_m": (48, 49),
+    "task_distance_dm": (48, 49),
     "singularity_cos_q3_sin_q5": (49, 51),
     "force_setpoint_over_10N": (51, 52),
     "episode_phase": (52, 53),
@@ -712,7 +712,7 @@ class JS10Env(gym.Env):
                 ori,
                 ft[:3] / 10.0,
                 ft[3:],
-                [dist, math.cos(s.q[2]), math.sin(s.q[4]), fset, t / task.duration],
+                [10.0 * dist, math.cos(s.q[2]), math.sin(s.q[4]), fset, t / task.duration],
             ]
         )
 

@@ -496,6 +496,7 @@ class PolishingTask(Task):
         self.sq_path_err = 0.0
         self.n_path = 0
         self.peak_force = 0.0
+        self._last_gap = self.approach_height
 
     def record(self, env: object, batch: PhysicsBatch) -> None:
         self.effort += float(batch.effort.sum())
@@ -532,12 +533,18 @@ class PolishingTask(Task):
         in_contact = not math.isinf(self.first_contact)
         fn = env.step_force_mean  # type: ignore[attr-defined]
         peak = env.step_force_peak  # type: ignore[attr-defined]
+        gap = max(self.task_distance(env), 0.0)
+        # Potential-based shaping (Phi = -10 gap): dense credit for closing the gap, no change of
+        # the optimal policy; its sum over an approach is 10 x the start gap whatever the speed.
+        progress = 10.0 * (self._last_gap - gap)
+        self._last_gap = gap
         return {
             "path": -min(pos_err / 0.01, 10.0) * 0.1 if env.time >= self.path.t0 else 0.0,  # type: ignore[attr-defined]
             "orientation": -min(ori_err / 0.02, 10.0) * 0.05,
             "force": -min(abs(fn - abs(self.force_setpoint)) / 5.0, 4.0) * 0.25 if in_contact else 0.0,
             "impact": -min(max(peak - abs(self.force_setpoint), 0.0), 2000.0) / 20.0,
             "approach_time": 0.0 if in_contact else -0.1,
+            "approach_progress": progress,
             "effort": -1e-3 * effort,
         }
 

@@ -323,3 +323,22 @@ def test_bench_one_variant(tmp_path: Path) -> None:
     assert cli.main(["bench", "--only", "nope", "--out", str(out)]) == 2
     readme.write_text("no markers\n")
     assert cli.main(["bench", "--only", VARIANT, "--out", str(out), "--readme", str(readme)]) == 2
+
+
+def test_seed_pooling_and_the_beat_verdict() -> None:
+    from js10_env.bench import pool_seeds, verdict_markdown
+    from js10_env.evaluation import EvalResult, aggregate
+
+    def rec(name: str, impact: list[float], tc: list[float], force: list[float], path: list[float]) -> EvalResult:
+        per = {"impact_peak_N": impact, "time_to_contact_s": tc, "force_rmse_N": force, "path_rmse_mm": path}
+        return EvalResult("JS10/Polishing-v0", name, len(impact), 1_000_000, {}, {k: aggregate(v) for k, v in per.items()}, per, 1.0, 1.0)
+
+    base = rec("baseline:polishing-eq4.19", [40, 41, 39], [2.5, 2.6, 2.4], [0.6, 0.61, 0.59], [0.3, 0.31, 0.29])
+    good = [rec(f"agents/policies/Polishing/ppo_seed{s}.zip", [20, 21, 22], [1.5, 1.6, 1.4], [0.4, 0.41, 0.39], [0.3, 0.3, 0.3]) for s in range(3)]
+    pooled = pool_seeds([base, *good])
+    assert [r.policy for r in pooled][-1] == "agents/policies/Polishing/ppo (3 seeds pooled)" and pooled[-1].episodes == 9
+    assert pooled[-1].per_episode["impact_peak_N"] == [20, 21, 22] * 3
+    assert "beats it" in verdict_markdown(pooled) and "does not" not in verdict_markdown(pooled)
+    slow = [rec(f"agents/policies/Polishing/ppo_seed{s}.zip", [20, 21, 22], [3.0, 3.1, 2.9], [0.4, 0.41, 0.39], [0.3, 0.3, 0.3]) for s in range(3)]
+    text = verdict_markdown(pool_seeds([base, *slow]))
+    assert "does not beat it" in text and "time_to_contact_s (no later): 3 vs 2.5 NO" in text

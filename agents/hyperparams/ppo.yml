@@ -29,8 +29,9 @@ JS10/FreeMotion-v0: &ppo-defaults
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
   # Residual RL: actions are residuals on the tuned thesis action (baselines/thesis.py), so a
   # fresh policy starts at the baseline and training improves on it.
-  # residual_scale per action dimension: offsets (3) +-5 mm, stiffness (3) and zeta at half range.
-  env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.25, 0.25, 0.25, 0.5, 0.5, 0.5, 0.5]}
+  # residual_scale per action dimension: offsets (3) +-2 mm (feed-forward against the unmodelled
+  # friction), stiffness fixed (the baseline is at the top of its range), zeta at a quarter range.
+  env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]}
 
 JS10/SingularApproach-v0:
   <<: *ppo-defaults
@@ -38,13 +39,14 @@ JS10/SingularApproach-v0:
 
 JS10/ObstacleCircling-v0:
   <<: *ppo-defaults
-  env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.25, 0.25, 0.25, 0.5, 0.5, 0.5, 0.5]}
+  env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]}
 
 JS10/Polishing-v0:
   <<: *ppo-defaults
-  n_timesteps: 300000
-  # offsets (5: x, y, rx, ry, rz) +-2 mm / +-0.01 rad, stiffness (5) and zeta at a quarter range,
-  # force offset at half, the two damping gains over their whole range.
+  n_timesteps: 120000
+  gamma: 0.99
+  # The policy learns the approach: residuals on the force offset (half range) and the two
+  # damping gains (whole range); offsets, stiffness and zeta stay at the thesis values (scale 0).
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 60.0}
-    residual_scale: [0.1, 0.1, 0.1, 0.1, 0.1, 0.25, 0.25, 0.25, 0.25, 0.25, 0.25, 0.5, 1.0, 1.0]
+    residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5, 1.0, 1.0]
