@@ -80,6 +80,7 @@ class Plant:
             self._force_adr = self.model.sensor("ft_force").adr[0]
             self._torque_adr = self.model.sensor("ft_torque").adr[0]
         self.torque_limit = np.array(spec.torque_limit)
+        self._neg_torque_limit = -self.torque_limit
         self.surface_friction = surface_friction
         self._sensor_bit = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self.sensors_every_step = sensors_every_step
@@ -115,7 +116,7 @@ class Plant:
 
     def step(self, torque: np.ndarray) -> None:
         """One physics step with joint torques clipped to the actuator limits."""
-        np.clip(torque, -self.torque_limit, self.torque_limit, out=self.data.ctrl)
+        np.minimum(np.maximum(torque, self._neg_torque_limit, out=self.data.ctrl), self.torque_limit, out=self.data.ctrl)
         self.advance()
 
     def advance(self) -> None:
