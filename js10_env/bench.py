@@ -253,6 +253,25 @@ def verdict_markdown(records: Sequence[EvalResult]) -> str:
     return "#### Does the learned policy beat the thesis controller?\n\n" + head + "\n".join(lines) + "\n"
 
 
+def learned_markdown(records: Sequence[EvalResult]) -> str:
+    """How each shipped learned policy was made, from its ``.json`` (never typed in)."""
+    rows = []
+    for r in records:
+        path = Path(r.policy)
+        if r.policy.startswith("baseline:") or path.suffix != ".zip" or not path.is_file():
+            continue
+        meta = model_metadata(path)
+        wall = meta.get("wall_time_s")
+        rows.append(
+            f"| `{r.policy}` | {meta.get('algo', '?')} | {meta.get('seed', '?')} | {meta.get('timesteps', '?')} | "
+            f"{(wall / 60.0) if isinstance(wall, int | float) else float('nan'):.1f} | `{meta.get('command', '')}` |"
+        )
+    if not rows:
+        return ""
+    head = "| policy | algo | training seed | env steps | wall time (min) | command |\n|---|---|---|---|---|---|\n"
+    return "#### How the learned policies were trained\n\n" + head + "\n".join(rows) + "\n"
+
+
 def results_markdown(records: Sequence[EvalResult], command: str, figures: Sequence[Path] = (), thesis: Sequence[EvalResult] = ()) -> str:
     """results.md: a note on how it was made, the score tables, the thesis-setting runs, the figure list."""
     lines = [
@@ -266,6 +285,9 @@ def results_markdown(records: Sequence[EvalResult], command: str, figures: Seque
     verdict = verdict_markdown(records)
     if verdict:
         lines += ["", verdict.rstrip()]
+    learned = learned_markdown(records)
+    if learned:
+        lines += ["", learned.rstrip()]
     if thesis:
         lines += [
             "",

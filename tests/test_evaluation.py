@@ -342,3 +342,12 @@ def test_seed_pooling_and_the_beat_verdict() -> None:
     slow = [rec(f"agents/policies/Polishing/ppo_seed{s}.zip", [20, 21, 22], [3.0, 3.1, 2.9], [0.4, 0.41, 0.39], [0.3, 0.3, 0.3]) for s in range(3)]
     text = verdict_markdown(pool_seeds([base, *slow]))
     assert "does not beat it" in text and "time_to_contact_s (no later): 3 vs 2.5 NO" in text
+
+
+@pytest.mark.parametrize("command", ["eval", "bench", "plot", "train"])
+def test_every_subcommand_has_help(command: str, capsys: pytest.CaptureFixture[str]) -> None:
+    from js10_env.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0 and "usage: js10 " + command in capsys.readouterr().out

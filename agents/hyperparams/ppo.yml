@@ -9,7 +9,8 @@
 # steps/s on FreeMotion on the 2-core machine (shared), so 400k steps take ~25 min with the
 # periodic evaluations; Polishing's env is ~2x slower per step, hence 300k there (~35 min).
 # One rollout = n_steps * n_envs = 2048 samples; batch_size divides it.
-# log_std_init -1: initial action std 0.37 on the [-1, 1] box (std 1 would mostly clip).
+# log_std_init -2: initial action std 0.14; with std 0.37 the stochastic policy improved while the
+# deterministic one got worse (noise in the force offset and Kd raises every impact peak).
 # ortho_init: SB3 scales the action head by 0.01, so a fresh residual policy acts as the baseline.
 
 JS10/FreeMotion-v0: &ppo-defaults
@@ -26,7 +27,7 @@ JS10/FreeMotion-v0: &ppo-defaults
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+  policy_kwargs: "dict(log_std_init=-2.0, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
   # Residual RL: actions are residuals on the tuned thesis action (baselines/thesis.py), so a
   # fresh policy starts at the baseline and training improves on it.
   # residual_scale per action dimension: offsets (3) +-2 mm (feed-forward against the unmodelled
