@@ -124,22 +124,6 @@ FALLBACK_HYPERPARAMS: dict[str, dict[str, Any]] = {
         "gradient_steps": 1,
         "policy_kwargs": "dict(net_arch=[256, 256])",
     },
-    "td3": {
-        "n_timesteps": 100_000,
-        "policy": "MlpPolicy",
-        "n_envs": 1,
-        "learning_rate": 1.0e-3,
-        "buffer_size": 200_000,
-        "batch_size": 256,
-        "learning_starts": 1000,
-        "gamma": 0.98,
-        "tau": 0.005,
-        "train_freq": 1,
-        "gradient_steps": 1,
-        "noise_type": "normal",
-        "noise_std": 0.1,
-        "policy_kwargs": "dict(net_arch=[256, 256])",
-    },
     "ppo": {
         "n_timesteps": 400_000,
         "policy": "MlpPolicy",
@@ -155,6 +139,9 @@ FALLBACK_HYPERPARAMS: dict[str, dict[str, Any]] = {
         "policy_kwargs": "dict(log_std_init=-1.0, ortho_init=False, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))",
     },
 }
+
+
+FALLBACK_HYPERPARAMS["td3"] = {**FALLBACK_HYPERPARAMS["sac"], "learning_rate": 1.0e-3, "noise_type": "normal", "noise_std": 0.1}
 
 
 class TrainConfigError(ValueError):

@@ -270,6 +270,7 @@ class JS10Env(gym.Env):
         self._has_ft_noise = bool(self._ft_noise.any())
         self._offset_scale = np.array([max_position_offset if ax < 3 else max_rotation_offset for ax in self.task.motion_axes])
         self._fromto = np.zeros(6)
+        self._contact_buf = np.zeros(6)
         self.record_trace = record_trace
         self._trace: dict[str, list[Any]] = {}
         self.state = None
@@ -602,7 +603,7 @@ class JS10Env(gym.Env):
     def _workpiece_normal_force(self) -> float:
         d = self.plant.data
         total = 0.0
-        buf = np.zeros(6)
+        buf = self._contact_buf
         for i in range(d.ncon):
             con = d.contact[i]
             if (con.geom1 == self.workpiece_geom and con.geom2 == self.pad_geom) or (
@@ -619,8 +620,7 @@ class JS10Env(gym.Env):
         computed when the smallest PSP clearance, less the distance the fastest PSP can cover in
         one policy step at three times its present speed plus 0.05 m, is inside it.
         """
-        self.model.update(self.state.q, self.state.qd, check=False)  # kinematics at the present state
-        _, _, _, worst, fastest = self._psps(self.state)
+        _, _, _, worst, fastest = self._psps(self.state)  # the model's data is still at self.state
         return worst - (3.0 * fastest * self.dt + 0.05) < self.obstacle_influence
 
     def _trace_physics_step(self, t: float, state: Any, reference: np.ndarray, out: Any) -> None:

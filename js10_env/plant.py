@@ -188,10 +188,3 @@ class Plant:
             mujoco.mj_rnePostConstraint(m, d)
             mujoco.mj_sensorAcc(m, d)
         m.opt.disableflags = flags
-
-    def step_ok(self) -> bool:
-        """False if the state went non-finite or the solver warned of instability."""
-        d = self.data
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            return False
-        return int(d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number) == 0

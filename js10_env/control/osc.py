@@ -363,9 +363,10 @@ class MotionTarget:
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
 
-@dataclass
+@dataclass(frozen=True)
 class ForceTarget:
-    """Force-controlled axes and set-point (eq. 4.8-4.16).
+    """Force-controlled axes and set-point (eq. 4.8-4.16). Frozen: make a new one to change it
+    (the controller reuses its selection matrices while it is handed the same object).
 
     ``wrench`` is the wrench the tool applies to the environment, in the world frame (the
     thesis's F_contact; -5 N along z presses down on a horizontal surface).
@@ -436,6 +437,8 @@ class OperationalSpaceController:
         self._lean = (self._position_only or self._all_axes) and c.orientation_error == "axis_angle"
         self._set_axis_gains()
         self._diagonal = {k: np.eye(k).reshape(-1) for k in range(1, 7)}  # trace(L) = diag . vec(L)
+        self._last_force: ForceTarget | None = None
+        self._last_selection: tuple[np.ndarray, np.ndarray] = (np.eye(0), np.eye(0))
         self._selection_cache: dict[tuple[bytes, tuple[bool, ...], tuple[bool, ...]], tuple[np.ndarray, np.ndarray]] = {}
 
     def _set_axis_gains(self) -> None:
@@ -472,7 +475,10 @@ class OperationalSpaceController:
         return err, jac, jdqd
 
     def _selection(self, force: ForceTarget) -> tuple[np.ndarray, np.ndarray]:
-        """Omega, Omega-bar restricted to the task axes, cached per task frame and axes."""
+        """Omega, Omega-bar restricted to the task axes, cached per task frame and axes (and
+        for the same ForceTarget object, without rebuilding the key every step)."""
+        if force is self._last_force:
+            return self._last_selection
         key = (np.asarray(force.task_rotation, dtype=float).tobytes(), tuple(force.force_axes), tuple(force.moment_axes))
         hit = self._selection_cache.get(key)
         if hit is None:
@@ -482,6 +488,7 @@ class OperationalSpaceController:
             if len(self._selection_cache) > 64:
                 self._selection_cache.clear()
             self._selection_cache[key] = hit
+        self._last_force, self._last_selection = force, hit
         return hit
 
     def _force_servo(self, force: ForceTarget, measured_wrench: np.ndarray, omega_bar: np.ndarray, dt: float) -> np.ndarray:
