@@ -18,11 +18,10 @@ class SurfaceFriction:
     applied by the plant: F_t = -mu f_n v_t / sqrt(|v_t|^2 + v_s^2) at the contact point.
 
     Why not MuJoCo's own contact friction: a rigidly held pad sliding under MuJoCo's soft
-    friction chatters (the normal force alternates between 0 and about 25 N at 60-80 Hz instead
-    of resting at the commanded 5 N). The same happens with a sphere on two slide joints and no
-    arm at all, for every integrator, both friction cones, solref 0.002-0.02, impratio
-    0.01-100 and noslip iterations, so it is a property of the soft friction model at this
-    mass-to-load ratio, not of the controller. This friction uses the normal force of the
+    friction chatters instead of resting at the commanded normal force. The same happens with a
+    bare sphere on two slide joints (``benchmarks/sliding_friction_chatter.py``: out of contact
+    in about 90 % of the steps for every integrator and both cones), so it is a property of the
+    soft friction model at this mass-to-load ratio, not of the controller. This friction uses the normal force of the
     previous step (explicit) and is felt by the F/T sensor (it is a body force on the tool).
     """
 
