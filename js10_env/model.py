@@ -18,7 +18,8 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import TOOL_TIP_SITE, ArmSpec, write_model_file
-from js10_env.errors import InputError, ModelFileError
+from js10_env.control.kernels import HAVE_NUMBA, pack_model_state
+from js10_env.errors import ConfigError, InputError, ModelFileError
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -59,9 +60,16 @@ class AnalyticModel:
         spec: the arm; its nominal MJCF (no plant effects) is what Pinocchio loads.
         frame: the operational frame, a site of the MJCF (``tool_tip``, ``flange``, ...).
         model_file: load this MJCF instead of generating one from ``spec``.
+        backend: ``auto`` (numba if installed), ``numba`` or ``numpy``; the same quantities.
     """
 
-    def __init__(self, spec: ArmSpec, frame: str = TOOL_TIP_SITE, model_file: Path | None = None) -> None:
+    def __init__(self, spec: ArmSpec, frame: str = TOOL_TIP_SITE, model_file: Path | None = None, backend: str = "auto") -> None:
+        if backend not in ("auto", "numba", "numpy"):
+            raise ConfigError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
+        if backend == "numba" and not HAVE_NUMBA:
+            raise ConfigError("backend='numba' needs numba installed (and JS10_NO_NUMBA unset)")
+        self.backend = "numba" if backend == "auto" and HAVE_NUMBA else ("numpy" if backend == "auto" else backend)
+        """``numba``: :meth:`update` post-processes Pinocchio's outputs in a compiled kernel."""
         path = Path(model_file) if model_file is not None else write_model_file(spec)
         if not path.is_file():
             raise ModelFileError(f"model_file {str(path)!r} does not exist")
@@ -104,6 +112,11 @@ class AnalyticModel:
         pin.updateFramePlacement(model, data, fid)
         jdot_qdot = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
         jac = pin.getFrameJacobian(model, data, fid, _LWA)
+        if self.backend == "numba":
+            position, rotation, twist, mass, mass_inv, coriolis, grav, ok = pack_model_state(qd, data.oMf[fid].homogeneous, jac, data.M, data.nle, data.g)
+            if not ok:
+                raise InputError(f"A(q) is singular at q = {q}")
+            return ModelState(q, qd, position, rotation, twist, jac, jdot_qdot, mass, mass_inv, coriolis, grav)
         mass = data.M.copy()
         flat = mass.reshape(-1)
         flat[self._lower_flat] = flat[self._upper_flat]  # crba fills only the upper triangle

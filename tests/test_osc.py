@@ -2,9 +2,11 @@
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from js10_env.arm import ArmSpec, PlantEffects
+from js10_env.control.kernels import HAVE_NUMBA
 from js10_env.control.osc import (
     ForceTarget,
     MotionTarget,
@@ -30,6 +32,7 @@ from js10_env.tasks import R_TOOL_DOWN, PolishingTask
 from tests.conftest import random_states
 
 Q_REGULAR = np.radians([0.0, -60.0, 130.0, 0.0, -45.0, 0.0])
+BACKENDS = ["numpy", "numba"] if HAVE_NUMBA else ["numpy"]
 
 
 def _synthetic(seed: int, rows: int = 6) -> tuple[np.ndarray, np.ndarray]:
@@ -231,14 +234,17 @@ def test_bad_config_and_inputs_raise_naming_the_argument(model: AnalyticModel) -
         {"task_axes": (0, 1, 2, 3, 4, 5), "force_kv": 3.0, "inertia_inverse": "plain"},
     ],
 )
-def test_lean_controller_equals_the_equation_by_equation_reference(model: AnalyticModel, config: dict) -> None:
-    """compute (lean production path) and compute_reference (eq. by eq.) give the same law."""
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_lean_controller_equals_the_equation_by_equation_reference(model: AnalyticModel, config: dict, backend: str) -> None:
+    """compute (lean production path: numba kernel or numpy calls) and compute_reference
+    (eq. by eq.) give the same law, force integrator included."""
     rng = np.random.default_rng(11)
-    lean, ref = OperationalSpaceController(OSCConfig(**config)), OperationalSpaceController(OSCConfig(**config))
+    lean = OperationalSpaceController(OSCConfig(**config), backend=backend)
+    ref = OperationalSpaceController(OSCConfig(**config), backend="numpy")
     force = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, -5.0, 0.0, 0.0, 0.0]))
     for q, qd in random_states(6, seed=12):
         st = model.update(q, qd)
-        rot = st.rotation @ np.array([[1, 0, 0], [0, 0.995, -0.0998], [0, 0.0998, 0.995]])
+        rot = st.rotation @ pin.exp3(np.array([0.1, 0.0, 0.0]))  # a proper rotation (R R^T = I)
         target = MotionTarget(st.position + rng.uniform(-0.05, 0.05, 3), rot, rng.uniform(-0.2, 0.2, 6), rng.uniform(-1, 1, 6))
         extra, null = rng.uniform(-1, 1, 6), rng.uniform(-5, 5, 6)
         wrench = np.array([0.3, -0.2, -4.0, 0.01, 0.02, 0.0])
@@ -252,3 +258,4 @@ def test_lean_controller_equals_the_equation_by_equation_reference(model: Analyt
             assert np.allclose(a.torque, b.torque, rtol=0, atol=1e-9 * scale)
             for name in ("f_star", "null_torque", "lam", "error"):
                 assert np.allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-9), name
+            assert np.allclose(lean.force_integral, ref.force_integral, rtol=0, atol=1e-12)

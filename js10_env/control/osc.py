@@ -21,10 +21,12 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
+from js10_env.control.kernels import HAVE_NUMBA, osc_torque
 from js10_env.errors import ConfigError, InputError
 from js10_env.model import ModelState
 
 InverseMethod = Literal["robust", "plain"]
+Backend = Literal["auto", "numba", "numpy"]
 OrientationError = Literal["axis_angle", "euler_zxz"]
 
 POSITION_AXES: tuple[int, ...] = (0, 1, 2)
@@ -196,9 +198,7 @@ class SphereObstacle:
     radius: float
 
 
-def obstacle_potential_force(
-    point: np.ndarray, point_radius: float, obstacle: SphereObstacle, gain: float, influence: float
-) -> tuple[np.ndarray, float]:
+def obstacle_potential_force(point: np.ndarray, point_radius: float, obstacle: SphereObstacle, gain: float, influence: float) -> tuple[np.ndarray, float]:
     """F*_psp = -grad U_o of eq. 4.7 at one PSP, and the clearance f(X) used.
 
     U_o = 1/2 k_o (1/f - 1/f_0)^2 for f <= f_0 (influence distance), 0 beyond, with f the
@@ -424,9 +424,15 @@ class OperationalSpaceController:
     is the same law written equation by equation, and a test holds the two equal.
     """
 
-    def __init__(self, config: OSCConfig | None = None) -> None:
+    def __init__(self, config: OSCConfig | None = None, backend: Backend = "auto") -> None:
         self.config = config or OSCConfig()
         c = self.config
+        if backend not in ("auto", "numba", "numpy"):
+            raise ConfigError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
+        if backend == "numba" and not HAVE_NUMBA:
+            raise ConfigError("backend='numba' needs numba installed (and JS10_NO_NUMBA unset)")
+        self.backend: Backend = "numba" if backend == "auto" and HAVE_NUMBA else ("numpy" if backend == "auto" else backend)
+        """``numba``: :meth:`compute` runs the compiled kernel; ``numpy``: numpy calls."""
         self.axes = np.array(c.task_axes)
         self.kp = _per_axis("kp", c.kp, 0.0, 1e5)
         zeta = _per_axis("damping_ratio", c.damping_ratio, 0.0, 10.0)
@@ -440,6 +446,25 @@ class OperationalSpaceController:
         self._last_force: ForceTarget | None = None
         self._last_selection: tuple[np.ndarray, np.ndarray] = (np.eye(0), np.eye(0))
         self._selection_cache: dict[tuple[bytes, tuple[bool, ...], tuple[bool, ...]], tuple[np.ndarray, np.ndarray]] = {}
+        self._last_wrench = np.zeros(6)
+        k = 3 if self._position_only else 6
+        self._eye_k, self._zeros6 = np.eye(k), np.zeros(6)  # stand-ins for absent inputs (not read)
+        # the kernel's flags and parameters (see kernels.osc_torque); dt and the per-call flags change
+        self._flags = np.array([0, 0, 0, c.compensate_coriolis, c.compensate_null_space_bias, c.inertia_inverse == "plain"], dtype=np.int64)
+        self._params = np.array(
+            [
+                c.force_kv,
+                c.force_kp,
+                c.force_ki,
+                c.force_integral_limit,
+                c.contact_threshold,
+                0.001,
+                c.singularity_gain,
+                c.singularity_threshold,
+                c.null_space_dissipation,
+                c.inverse_floor,
+            ]
+        )
 
     def _set_axis_gains(self) -> None:
         k = 3 if self._position_only else 6
@@ -489,6 +514,7 @@ class OperationalSpaceController:
                 self._selection_cache.clear()
             self._selection_cache[key] = hit
         self._last_force, self._last_selection = force, hit
+        self._last_wrench = np.ascontiguousarray(force.wrench, dtype=np.float64)
         return hit
 
     def _force_servo(self, force: ForceTarget, measured_wrench: np.ndarray, omega_bar: np.ndarray, dt: float) -> np.ndarray:
@@ -543,6 +569,78 @@ class OperationalSpaceController:
         """
         if not self._lean:
             return self.compute_reference(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
+        if self.backend == "numba":
+            return self._compute_kernel(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
+        return self._compute_numpy(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
+
+    def _compute_kernel(
+        self,
+        state: ModelState,
+        target: MotionTarget,
+        force: ForceTarget | None,
+        measured_wrench: np.ndarray | None,
+        extra_f_star: np.ndarray | None,
+        null_torque: np.ndarray | None,
+        dt: float,
+    ) -> ControlOutput:
+        """:meth:`compute` in one call of the compiled :func:`~js10_env.control.kernels.osc_torque`."""
+        flags, params = self._flags, self._params
+        if force is not None:
+            if measured_wrench is None:
+                raise InputError("measured_wrench is required with a force target")
+            omega, omega_bar = self._selection(force)
+            wrench_d = self._last_wrench
+            flags[0] = 1
+            params[5] = dt
+        else:
+            omega = omega_bar = self._eye_k
+            wrench_d = measured_wrench = self._zeros6
+            flags[0] = 0
+        flags[1] = extra_f_star is not None
+        flags[2] = null_torque is not None
+        status, torque, f_star, gamma0, lam, err = osc_torque(
+            state.jacobian,
+            state.mass_matrix_inv,
+            state.mass_matrix,
+            state.q,
+            state.qd,
+            state.position,
+            state.rotation,
+            state.twist,
+            state.jdot_qdot,
+            state.coriolis,
+            state.gravity,
+            target.position,
+            target.rotation,
+            target.velocity,
+            target.acceleration,
+            self._kp_k,
+            self._kv_k,
+            omega,
+            omega_bar,
+            wrench_d,
+            measured_wrench,
+            self.force_integral,
+            self._zeros6 if extra_f_star is None else extra_f_star,
+            self._zeros6 if null_torque is None else null_torque,
+            flags,
+            params,
+        )
+        if status:
+            raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
+        return ControlOutput(torque, f_star, gamma0, lam, err)
+
+    def _compute_numpy(
+        self,
+        state: ModelState,
+        target: MotionTarget,
+        force: ForceTarget | None,
+        measured_wrench: np.ndarray | None,
+        extra_f_star: np.ndarray | None,
+        null_torque: np.ndarray | None,
+        dt: float,
+    ) -> ControlOutput:
+        """:meth:`compute` with numpy calls (the path without numba)."""
         c = self.config
         if self._position_only:
             jac = state.jacobian[:3]

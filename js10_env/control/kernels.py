@@ -1,0 +1,383 @@
+"""Compiled kernels (numba) of the two per-physics-step hot paths.
+
+* :func:`pack_model_state`: Pinocchio's raw outputs into the arrays of a
+  :class:`~js10_env.model.ModelState`: A(q) symmetrized (``crba`` fills only the upper
+  triangle), A^-1, the twist J qdot and b = nle - g (eq. 3.22-3.26).
+* :func:`osc_torque`: the lean law of :meth:`OperationalSpaceController.compute
+  <js10_env.control.osc.OperationalSpaceController.compute>`, Gamma = J^T F + N^T Gamma_0
+  with F = Lambda F* + mu + p (eq. 3.40-3.44, 4.1, 4.3-4.4, 4.15-4.18), in one call.
+
+They are the numpy code of :mod:`js10_env.model` and :mod:`js10_env.control.osc` written as
+loops over 6x6 matrices, so that one call replaces about 25 numpy calls (each ~1 us of
+overhead on such small matrices). Tests hold them equal to the numpy path and to
+``compute_reference``. Without numba, or with ``JS10_NO_NUMBA=1`` in the environment,
+``HAVE_NUMBA`` is False and the callers use the numpy path.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+try:
+    if os.environ.get("JS10_NO_NUMBA", "") not in ("", "0"):
+        raise ImportError("disabled by JS10_NO_NUMBA")
+    import numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised with JS10_NO_NUMBA=1
+    numba = None
+    HAVE_NUMBA = False
+
+
+def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
+    return numba.njit(cache=True, nogil=True)(fn) if HAVE_NUMBA else fn
+
+
+@_jit
+def invert(a: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Inverse of a small square matrix by Gauss-Jordan elimination with partial pivoting (as
+    LAPACK's LU in ``np.linalg.inv``); ``ok`` is False if a pivot is zero or not finite."""
+    n = a.shape[0]
+    m = a.copy()
+    inv = np.eye(n)
+    for col in range(n):
+        piv = col
+        best = abs(m[col, col])
+        for r in range(col + 1, n):
+            if abs(m[r, col]) > best:
+                best, piv = abs(m[r, col]), r
+        if not best > 0.0 or not math.isfinite(best):
+            return inv, False
+        if piv != col:
+            for c in range(n):
+                m[col, c], m[piv, c] = m[piv, c], m[col, c]
+                inv[col, c], inv[piv, c] = inv[piv, c], inv[col, c]
+        d = 1.0 / m[col, col]
+        for c in range(n):
+            m[col, c] *= d
+            inv[col, c] *= d
+        for r in range(n):
+            if r != col:
+                f = m[r, col]
+                if f != 0.0:
+                    for c in range(n):
+                        m[r, c] -= f * m[col, c]
+                        inv[r, c] -= f * inv[col, c]
+    return inv, True
+
+
+@_jit
+def symmetric_eigen(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and eigenvectors (columns) of a small symmetric matrix by cyclic
+    Jacobi rotations (to machine precision; the rare singular path of the robust inverse)."""
+    n = a.shape[0]
+    m = a.copy()
+    v = np.eye(n)
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            scale += m[i, j] * m[i, j]
+    for _sweep in range(100):
+        off = 0.0
+        for i in range(n):
+            for j in range(i + 1, n):
+                off += m[i, j] * m[i, j]
+        if off <= 1e-32 * scale or off == 0.0:
+            break
+        for p in range(n):
+            for r in range(p + 1, n):
+                if m[p, r] == 0.0:
+                    continue
+                theta = (m[r, r] - m[p, p]) / (2.0 * m[p, r])
+                t = math.copysign(1.0, theta) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(n):
+                    mkp, mkr = m[k, p], m[k, r]
+                    m[k, p], m[k, r] = c * mkp - s * mkr, s * mkp + c * mkr
+                for k in range(n):
+                    mpk, mrk = m[p, k], m[r, k]
+                    m[p, k], m[r, k] = c * mpk - s * mrk, s * mpk + c * mrk
+                for k in range(n):
+                    vkp, vkr = v[k, p], v[k, r]
+                    v[k, p], v[k, r] = c * vkp - s * vkr, s * vkp + c * vkr
+    w = np.empty(n)
+    for i in range(n):
+        w[i] = m[i, i]
+    order = np.argsort(w)
+    return w[order].copy(), v[:, order].copy()
+
+
+@_jit
+def log3(r: np.ndarray) -> np.ndarray:
+    """Rotation vector of a rotation matrix, log(R): pin.log3's formula theta / (2 sin theta)
+    vee(R - R^T) below theta = pi - 1e-2 (so equal to pin.log3 there, tested), and above it the
+    unit quaternion by Shepperd's branch on its largest component, accurate to machine precision
+    up to pi (the axis sign is ambiguous at exactly pi)."""
+    r00, r11, r22 = r[0, 0], r[1, 1], r[2, 2]
+    tr = r00 + r11 + r22
+    if tr >= 3.0:
+        theta = 0.0
+    elif tr <= -1.0:
+        theta = math.pi
+    else:
+        theta = math.acos((tr - 1.0) / 2.0)
+    out = np.empty(3)
+    if theta < math.pi - 1e-2:
+        t = (theta / math.sin(theta) if theta > 1e-5 else 1.0) / 2.0
+        out[0] = t * (r[2, 1] - r[1, 2])
+        out[1] = t * (r[0, 2] - r[2, 0])
+        out[2] = t * (r[1, 0] - r[0, 1])
+        return out
+    if r00 >= r11 and r00 >= r22:
+        s = 2.0 * math.sqrt(max(1.0 + r00 - r11 - r22, 0.0))
+        qw, qx, qy, qz = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
+    elif r11 >= r22:
+        s = 2.0 * math.sqrt(max(1.0 + r11 - r00 - r22, 0.0))
+        qw, qx, qy, qz = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s
+    else:
+        s = 2.0 * math.sqrt(max(1.0 + r22 - r00 - r11, 0.0))
+        qw, qx, qy, qz = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s
+    if qw < 0.0:
+        qw, qx, qy, qz = -qw, -qx, -qy, -qz
+    nv = math.sqrt(qx * qx + qy * qy + qz * qz)  # near pi, |v| ~ 1 and w ~ 0
+    factor = 2.0 * math.atan2(nv, qw) / nv
+    out[0], out[1], out[2] = factor * qx, factor * qy, factor * qz
+    return out
+
+
+@_jit
+def pack_model_state(
+    qd: np.ndarray, pose: np.ndarray, jac: np.ndarray, mass_upper: np.ndarray, nle: np.ndarray, gravity: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Position, rotation, twist J qdot, A(q) (symmetrized from its upper triangle), A^-1,
+    b = nle - g and g from Pinocchio's outputs; ``ok`` False if A is singular."""
+    n = qd.shape[0]
+    position = np.empty(3)
+    rotation = np.empty((3, 3))
+    for i in range(3):
+        position[i] = pose[i, 3]
+        for j in range(3):
+            rotation[i, j] = pose[i, j]
+    twist = np.zeros(6)
+    for i in range(6):
+        acc = 0.0
+        for j in range(n):
+            acc += jac[i, j] * qd[j]
+        twist[i] = acc
+    mass = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            mass[i, j] = mass_upper[i, j] if j >= i else mass_upper[j, i]
+    mass_inv, ok = invert(mass)
+    for i in range(n):  # exactly symmetric, as the numpy path's mirrored upper triangle
+        for j in range(i + 1, n):
+            mass_inv[j, i] = mass_inv[i, j]
+    coriolis = np.empty(n)
+    grav = np.empty(n)
+    for i in range(n):
+        grav[i] = gravity[i]
+        coriolis[i] = nle[i] - gravity[i]
+    return position, rotation, twist, mass, mass_inv, coriolis, grav, ok
+
+
+@_jit
+def osc_torque(
+    jac: np.ndarray,
+    mass_inv: np.ndarray,
+    mass: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    twist: np.ndarray,
+    jdot_qdot: np.ndarray,
+    coriolis: np.ndarray,
+    gravity: np.ndarray,
+    target_position: np.ndarray,
+    target_rotation: np.ndarray,
+    target_velocity: np.ndarray,
+    target_acceleration: np.ndarray,
+    kp: np.ndarray,
+    kv: np.ndarray,
+    omega: np.ndarray,
+    omega_bar: np.ndarray,
+    wrench_desired: np.ndarray,
+    wrench_measured: np.ndarray,
+    force_integral: np.ndarray,
+    extra_f_star: np.ndarray,
+    null_torque: np.ndarray,
+    flags: np.ndarray,
+    params: np.ndarray,
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One step of the lean OSC law for k = len(kp) leading task axes (3: position, 6: all).
+
+    ``flags``: [force, extra, null, compensate_coriolis, compensate_null_space_bias, plain].
+    ``params``: [force_kv, force_kp, force_ki, force_integral_limit, contact_threshold, dt,
+    singularity_gain, singularity_threshold, null_space_dissipation, inverse_floor].
+    ``force_integral`` (6,) is updated in place (eq. 4.16's integrator). Returns (status, torque,
+    f_star, gamma0, Lambda, error (6,)); status 1: Lambda^-1 singular with the plain inverse.
+    """
+    n = qd.shape[0]
+    k = kp.shape[0]
+    use_force, use_extra, use_null = flags[0] != 0, flags[1] != 0, flags[2] != 0
+    comp_cor, comp_null, plain = flags[3] != 0, flags[4] != 0, flags[5] != 0
+    err = np.zeros(6)
+    for i in range(3):
+        err[i] = position[i] - target_position[i]
+    if k == 6:
+        rel = np.empty((3, 3))  # R R_d^T
+        for i in range(3):
+            for j in range(3):
+                rel[i, j] = rotation[i, 0] * target_rotation[j, 0] + rotation[i, 1] * target_rotation[j, 1] + rotation[i, 2] * target_rotation[j, 2]
+        w = log3(rel)
+        for i in range(3):
+            err[3 + i] = w[i]
+    drive = np.empty(k)  # F*_motion (eq. 4.1)
+    for i in range(k):
+        drive[i] = target_acceleration[i] - kv[i] * (twist[i] - target_velocity[i]) - kp[i] * err[i]
+    # J A^-1 and Lambda^-1 = J A^-1 J^T (eq. 3.40)
+    jai = np.empty((k, n))
+    for i in range(k):
+        for j in range(n):
+            acc = 0.0
+            for m in range(n):
+                acc += jac[i, m] * mass_inv[m, j]
+            jai[i, j] = acc
+    lam_inv = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            acc = 0.0
+            for m in range(n):
+                acc += jai[i, m] * jac[j, m]
+            lam_inv[i, j] = acc
+    lam, ok = invert(lam_inv)
+    trace = 0.0
+    for i in range(k):
+        trace += lam[i, i]
+    floor = params[9]
+    if plain:
+        if not ok or not math.isfinite(trace):
+            return 1, np.zeros(n), drive, np.zeros(n), lam, err
+    elif not (ok and 0.0 < trace < 1.0 / floor):
+        # robust inverse: 1/sigma above the floor, sigma/floor^2 below (task_inertia)
+        sym = np.empty((k, k))
+        for i in range(k):
+            for j in range(k):
+                sym[i, j] = 0.5 * (lam_inv[i, j] + lam_inv[j, i])
+        sigma, vecs = symmetric_eigen(sym)
+        inv_sigma = np.empty(k)
+        for i in range(k):
+            s = sigma[i]
+            inv_sigma[i] = 1.0 / s if s >= floor else max(s, 0.0) / (floor * floor)
+        for i in range(k):
+            for j in range(k):
+                acc = 0.0
+                for m in range(k):
+                    acc += vecs[i, m] * inv_sigma[m] * vecs[j, m]
+                lam[i, j] = acc
+    active = np.zeros(k)
+    if use_force:
+        # Omega F*_motion - k_vf Omega-bar Xdot (eq. 4.15-4.16)
+        tmp = np.empty(k)
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += omega[i, j] * drive[j]
+            tmp[i] = acc
+        force_kv = params[0]
+        if force_kv != 0.0:
+            for i in range(k):
+                acc = 0.0
+                for j in range(k):
+                    acc += omega_bar[i, j] * twist[j]
+                tmp[i] -= force_kv * acc
+        drive = tmp
+        # F_active = Omega-bar (F_d + k_pf (F_d - F) + k_if int (F_d - F)) (eq. 4.16)
+        f_err = np.empty(k)
+        for i in range(k):
+            f_err[i] = wrench_desired[i] - wrench_measured[i]
+        sel_sq = 0.0
+        worst = 0.0
+        for i in range(k):
+            a = 0.0
+            b = 0.0
+            for j in range(k):
+                a += omega_bar[i, j] * wrench_measured[j]
+                b += omega_bar[i, j] * f_err[j]
+            sel_sq += a * a
+            worst = max(worst, abs(b))
+        limit = params[3]
+        if math.sqrt(sel_sq) > params[4] and worst < limit:
+            for i in range(k):
+                force_integral[i] = min(max(force_integral[i] + params[2] * params[5] * f_err[i], -limit), limit)
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += omega_bar[i, j] * (wrench_desired[j] + params[1] * f_err[j] + force_integral[j])
+            active[i] = acc
+    if use_extra:
+        for i in range(k):
+            drive[i] += extra_f_star[i]
+    f_star = drive.copy()
+    bias = np.empty(n)
+    for i in range(n):
+        bias[i] = coriolis[i] + gravity[i] if comp_cor else gravity[i]
+    if comp_cor:
+        for i in range(k):
+            drive[i] -= jdot_qdot[i]
+    gamma0 = np.zeros(n)
+    tail = np.empty(n)
+    if k < n or use_null:
+        # Gamma_0 = -A (grad V_0 + k_vq qdot) (eq. 4.3-4.4), plus e.g. obstacle torques (eq. 4.6)
+        grad = np.zeros(n)
+        gain, threshold, dissipation = params[6], params[7], params[8]
+        if gain > 0:
+            s_elbow, s_wrist = math.cos(q[2]), math.sin(q[4])
+            if abs(s_elbow) < threshold:
+                grad[2] += gain * (abs(s_elbow) - threshold) * math.copysign(1.0, s_elbow) * (-math.sin(q[2]))
+            if abs(s_wrist) < threshold:
+                grad[4] += gain * (abs(s_wrist) - threshold) * math.copysign(1.0, s_wrist) * math.cos(q[4])
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += mass[i, j] * (grad[j] + dissipation * qd[j])
+            gamma0[i] = -acc + (null_torque[i] if use_null else 0.0)
+        # N^T Gamma_0 = Gamma_0 - J^T Lambda J A^-1 Gamma_0 (eq. 3.41), through the task force
+        for i in range(k):
+            acc = 0.0
+            for j in range(n):
+                acc += jai[i, j] * gamma0[j]
+            drive[i] -= acc
+        if comp_null:
+            for i in range(n):
+                tail[i] = gamma0[i] + bias[i]
+        else:
+            for i in range(k):
+                acc = 0.0
+                for j in range(n):
+                    acc += jai[i, j] * bias[j]
+                drive[i] += acc
+            for i in range(n):
+                tail[i] = gamma0[i]
+    else:
+        for i in range(n):
+            tail[i] = bias[i]
+    task_force = np.empty(k)  # F = Lambda F* + mu + p (eq. 3.44)
+    for i in range(k):
+        acc = 0.0
+        for j in range(k):
+            acc += lam[i, j] * drive[j]
+        task_force[i] = acc + active[i]
+    torque = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(k):
+            acc += jac[j, i] * task_force[j]
+        torque[i] = acc + tail[i]
+    return 0, torque, f_star, gamma0, lam, err

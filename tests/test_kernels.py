@@ -1,0 +1,112 @@
+"""The compiled kernels (js10_env.control.kernels) against numpy, Pinocchio and each other."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from js10_env.arm import ArmSpec
+from js10_env.control import kernels
+from js10_env.control.osc import MotionTarget, OperationalSpaceController, OSCConfig
+from js10_env.errors import ConfigError
+from js10_env.model import AnalyticModel
+from tests.conftest import random_states
+
+pytestmark = pytest.mark.skipif(not kernels.HAVE_NUMBA, reason="numba is not installed")
+
+FIELDS = ("position", "rotation", "twist", "jacobian", "jdot_qdot", "mass_matrix", "mass_matrix_inv", "coriolis", "gravity")
+
+
+def test_invert_matches_numpy_and_flags_singular_matrices() -> None:
+    rng = np.random.default_rng(0)
+    for n in (1, 3, 6):
+        for _ in range(20):
+            a = rng.standard_normal((n, n)) + n * np.eye(n)
+            inv, ok = kernels.invert(a)
+            assert ok
+            assert np.allclose(inv, np.linalg.inv(a), rtol=1e-12, atol=1e-12)
+    singular = np.ones((3, 3))
+    _, ok = kernels.invert(singular)
+    assert not ok
+    _, ok = kernels.invert(np.full((2, 2), np.nan))
+    assert not ok
+
+
+def test_symmetric_eigen_matches_eigh_and_reconstructs() -> None:
+    rng = np.random.default_rng(1)
+    for n in (3, 6):
+        for _ in range(20):
+            b = rng.standard_normal((n, n))
+            a = b @ b.T
+            a[0] *= 1e-9  # badly scaled, as Lambda^-1 near a singularity
+            a[:, 0] *= 1e-9
+            w, v = kernels.symmetric_eigen(a)
+            assert np.allclose(w, np.linalg.eigvalsh(a), rtol=1e-10, atol=1e-14 * np.abs(a).max())
+            assert np.allclose((v * w) @ v.T, a, rtol=0, atol=1e-12 * np.abs(a).max())
+            assert np.allclose(v.T @ v, np.eye(n), atol=1e-12)
+
+
+def test_log3_matches_pinocchio_and_is_a_logarithm_up_to_pi() -> None:
+    """Equal to pin.log3 below pi - 1e-2; up to pi (where the axis sign is ambiguous at exactly
+    pi) a logarithm to machine precision: exp3(log3(R)) = R with |log3(R)| the angle."""
+    rng = np.random.default_rng(2)
+    angles = np.concatenate((rng.uniform(0, np.pi, 300), [0.0, 1e-12, 1e-9, 1e-6, 1e-4, np.pi - 1e-2, np.pi - 1e-3, np.pi - 1e-6, np.pi]))
+    for angle in angles:
+        axis = rng.standard_normal(3)
+        axis /= np.linalg.norm(axis)
+        r = pin.exp3(angle * axis)
+        w = kernels.log3(r)
+        assert np.allclose(pin.exp3(w), r, rtol=0, atol=1e-12), angle
+        assert abs(np.linalg.norm(w) - angle) < 1e-9, angle
+        if angle < np.pi - 1e-2:
+            assert np.allclose(w, pin.log3(r), rtol=0, atol=1e-12), angle
+
+
+def test_numba_and_numpy_model_backends_agree(spec: ArmSpec) -> None:
+    fast, slow = AnalyticModel(spec, backend="numba"), AnalyticModel(spec, backend="numpy")
+    for q, qd in random_states(100, seed=3):
+        a, b = fast.update(q, qd), slow.update(q, qd)
+        for name in FIELDS:
+            x, y = getattr(a, name), getattr(b, name)
+            assert np.allclose(x, y, rtol=1e-12, atol=1e-12 * (1.0 + np.abs(y).max())), name
+        assert np.array_equal(a.mass_matrix, a.mass_matrix.T) and np.array_equal(a.mass_matrix_inv, a.mass_matrix_inv.T)
+
+
+def test_kernel_takes_the_robust_inverse_at_the_elbow_and_wrist_locks(model: AnalyticModel) -> None:
+    """At q3 = 90 deg and q5 = 0 the 6-axis Lambda^-1 is singular; the kernel's robust path
+    (Jacobi eigenvalues) gives the numpy path's bounded Lambda and torque."""
+    for q in ([0.1, -1.2, np.pi / 2, 0.2, 0.6, 0.1], [0.1, -1.2, 2.2, 0.2, 0.0, 0.1]):
+        st = model.update(np.array(q), np.zeros(6))
+        target = MotionTarget(st.position + np.array([0.05, 0.0, 0.05]), st.rotation @ pin.exp3(np.array([0.2, 0.0, 0.0])))
+        fast = OperationalSpaceController(OSCConfig(), backend="numba").compute(st, target)
+        slow = OperationalSpaceController(OSCConfig(), backend="numpy").compute(st, target)
+        lambda_inv = st.jacobian @ st.mass_matrix_inv @ st.jacobian.T
+        assert np.linalg.eigvalsh(lambda_inv)[0] < OSCConfig().inverse_floor  # the robust branch
+        assert np.allclose(fast.lam, slow.lam, rtol=1e-7, atol=1e-7 * np.abs(slow.lam).max())
+        assert np.allclose(fast.torque, slow.torque, rtol=0, atol=1e-7 * (1.0 + np.abs(slow.torque).max()))
+
+
+def test_backend_argument_is_checked(spec: ArmSpec) -> None:
+    with pytest.raises(ConfigError, match="backend"):
+        OperationalSpaceController(backend="cuda")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="backend"):
+        AnalyticModel(spec, backend="fortran")
+
+
+def test_without_numba_everything_falls_back_to_numpy() -> None:
+    code = (
+        "import numpy as np\n"
+        "from js10_env.arm import ArmSpec\n"
+        "from js10_env.model import AnalyticModel\n"
+        "from js10_env.control.osc import OperationalSpaceController, MotionTarget\n"
+        "m = AnalyticModel(ArmSpec.js10()); c = OperationalSpaceController()\n"
+        "st = m.update(np.radians([0, -60, 130, 0, -45, 0]), np.zeros(6))\n"
+        "out = c.compute(st, MotionTarget(st.position + 0.01, st.rotation))\n"
+        "print(m.backend, c.backend, bool(np.isfinite(out.torque).all()))\n"
+    )
+    env = dict(os.environ, JS10_NO_NUMBA="1")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert result.stdout.split() == ["numpy", "numpy", "True"]
