@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import ArmSpec, PlantEffects
+from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, obstacle_psp_torque
 from js10_env.control.osc import (
     ForceTarget,
     MotionTarget,
@@ -57,6 +58,7 @@ OBS_LAYOUT: dict[str, tuple[int, int]] = {
     "force_setpoint_over_10N": (51, 52),
     "episode_phase": (52, 53),
 }
+
 
 @dataclass(frozen=True)
 class LinkSegment:
@@ -264,6 +266,7 @@ class JS10Env(gym.Env):
         self._arm_geom_mask[list(self.plant.arm_geoms)] = True
         self._segments = link_segments(m, self.plant.arm_geoms)
         self._segment_frames = [self.model.frame_id_of(seg.frame) for seg in self._segments]
+        self._psp_kernel_args = self._psp_chain() if HAVE_NUMBA else None
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
@@ -293,8 +296,9 @@ class JS10Env(gym.Env):
             d.mocap_pos[self._mocap_workpiece] = [task.center[0], task.center[1], task.surface_z - 0.05]  # type: ignore[attr-defined]
         if self._mocap_obstacle >= 0:
             d.mocap_pos[self._mocap_obstacle] = task.obstacle.center  # type: ignore[attr-defined]
+            self._obstacle_center = np.array(task.obstacle.center, dtype=float)  # type: ignore[attr-defined]
         if self._mocap_workpiece >= 0 or self._mocap_obstacle >= 0:
-            mujoco.mj_forward(self.plant.model, d)
+            self.plant.forward()
         self.controller.reset()
         self.time = 0.0
         self.physics_step_count = 0
@@ -336,7 +340,7 @@ class JS10Env(gym.Env):
         self.plant.update_sensors()
         self.ft_tare = self.plant.ft_wrench_world()
         d.qacc[:] = qacc_saved
-        mujoco.mj_forward(self.plant.model, d)
+        self.plant.forward()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.state is None:
@@ -509,14 +513,17 @@ class JS10Env(gym.Env):
             if avoid:
                 null_torque = self._obstacle_torque(state)
             out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt)
-            np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
-            torques[i] = d.ctrl
-            positions[i] = state.position
-            twist = state.twist
-            speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
-            if six_axes:
-                e = out.error
-                ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+            if HAVE_NUMBA:
+                apply_and_record(out.torque, limit, d.ctrl, i, torques, state.position, positions, state.twist, speeds, out.error, ori_err)
+            else:
+                np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
+                torques[i] = d.ctrl
+                positions[i] = state.position
+                twist = state.twist
+                speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+                if six_axes:
+                    e = out.error
+                    ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
             if trace:
                 self._trace_physics_step(times[i], state, ref_pos[i], out)
             plant.advance()
@@ -530,7 +537,7 @@ class JS10Env(gym.Env):
                 done = i  # this step's outcome is not a valid measurement
                 break
             if polishing:
-                normal[i] = self.normal_force = self._workpiece_normal_force()
+                normal[i] = self.normal_force = plant.surface_normal_force  # the pad-workpiece contacts, scanned in advance()
             if d.ncon:
                 touch[i], reason = self._contact_check()
                 if reason:
@@ -555,6 +562,7 @@ class JS10Env(gym.Env):
             orientation_error=ori_err[:done],
             effort=np.einsum("ij,ij->i", scaled, scaled),
             peak_torque=np.abs(torques[:done]).max(axis=1),
+            saturated=np.any(np.abs(torques[:done]) >= limit * (1.0 - 1e-9), axis=1),
             speed=speeds[:done],
             normal_force=normal[:done],
             obstacle_contact=touch[:done],
@@ -592,26 +600,39 @@ class JS10Env(gym.Env):
                 fastest = max(fastest, math.sqrt(float(v.dot(v))))
         return points, jacs, radii, worst, fastest
 
+    def _psp_chain(self) -> tuple[np.ndarray, ...] | None:
+        """The analytic model's chain and the segments as arrays for the compiled PSP kernel
+        (:func:`~js10_env.control.kernels.obstacle_psp_torque`); None if the chain is not a
+        serial one of z-axis revolute joints (then the numpy path runs)."""
+        pm = self.model.model
+        if [j.shortname() for j in pm.joints[1:]] != ["JointModelRZ"] * pm.nv or list(pm.parents[1:]) != list(range(pm.nv)):
+            return None
+        joints = np.array([pm.jointPlacements[i].homogeneous for i in range(1, pm.njoints)])
+        seg_joint = np.array([pm.frames[f].parentJoint - 1 for f in self._segment_frames], dtype=np.int64)
+        seg_place = np.array([pm.frames[f].placement.homogeneous for f in self._segment_frames])
+        starts = np.array([seg.start for seg in self._segments])
+        ends = np.array([seg.end for seg in self._segments])
+        radii = np.array([seg.radius for seg in self._segments])
+        return joints, seg_joint, seg_place, starts, ends, radii
+
+    def _psp_kernel(self, state: Any, with_torque: bool) -> tuple[np.ndarray, float, float]:
+        joints, seg_joint, seg_place, starts, ends, radii = self._psp_kernel_args  # type: ignore[misc]
+        obstacle = self.task.obstacle  # type: ignore[attr-defined]
+        return obstacle_psp_torque(
+            state.q, state.qd, joints, seg_joint, seg_place, starts, ends, radii, self._obstacle_center, obstacle.radius,
+            self.obstacle_gain, self.obstacle_influence, 1e-3, state.mass_matrix_inv, with_torque,
+        )  # fmt: skip
+
     def _obstacle_torque(self, state: Any) -> np.ndarray:
         """Gamma_o of eq. 4.6 from the PSPs' potentials (eq. 4.7); projected by N^T in the OSC."""
+        if self._psp_kernel_args is not None:
+            return self._psp_kernel(state, True)[0]
         points, jacs, radii, _, _ = self._psps(state, within=self.obstacle_influence)
         if not points:
             return np.zeros(state.qd.shape[0])
         torque, _ = obstacle_avoidance_torque(points, jacs, radii, state.mass_matrix_inv, self.task.obstacle, self.obstacle_gain, self.obstacle_influence)  # type: ignore[attr-defined]
         return torque
 
-    def _workpiece_normal_force(self) -> float:
-        d = self.plant.data
-        total = 0.0
-        buf = self._contact_buf
-        for i in range(d.ncon):
-            con = d.contact[i]
-            if (con.geom1 == self.workpiece_geom and con.geom2 == self.pad_geom) or (
-                con.geom2 == self.workpiece_geom and con.geom1 == self.pad_geom
-            ):
-                mujoco.mj_contactForce(self.plant.model, d, i, buf)
-                total += buf[0]
-        return total
 
     def _obstacle_near(self) -> bool:
         """Whether any PSP may come within the potential's influence during the next policy step.
@@ -620,7 +641,10 @@ class JS10Env(gym.Env):
         computed when the smallest PSP clearance, less the distance the fastest PSP can cover in
         one policy step at three times its present speed plus 0.05 m, is inside it.
         """
-        _, _, _, worst, fastest = self._psps(self.state)  # the model's data is still at self.state
+        if self._psp_kernel_args is not None:
+            _, worst, fastest = self._psp_kernel(self.state, False)
+        else:
+            _, _, _, worst, fastest = self._psps(self.state)  # the model's data is still at self.state
         return worst - (3.0 * fastest * self.dt + 0.05) < self.obstacle_influence
 
     def _trace_physics_step(self, t: float, state: Any, reference: np.ndarray, out: Any) -> None:
@@ -670,9 +694,7 @@ class JS10Env(gym.Env):
         d = self.plant.data
         mask = self._arm_geom_mask
         touching = False
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = int(con.geom1), int(con.geom2)
+        for g1, g2 in d.contact.geom.tolist():
             if self.is_polishing and (g1 == self.workpiece_geom or g2 == self.workpiece_geom) and (g1 == self.pad_geom or g2 == self.pad_geom):
                 continue
             if mask[g1] or mask[g2]:

@@ -101,10 +101,12 @@ class AnalyticModel:
 
     def update(self, q: np.ndarray, qd: np.ndarray, check: bool = True) -> ModelState:
         """All model quantities at (q, qd) for the operational frame (one pass of Pinocchio)."""
-        q = np.array(q, dtype=float)  # copies: the caller's buffers (MjData.qpos) change on the next step
-        qd = np.array(qd, dtype=float)
+        # copies: the caller's buffers (MjData.qpos) change on the next step
         if check:
+            q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
             self.check_state(q, qd)
+        else:  # internal callers pass float64 arrays of the right shape
+            q, qd = q.copy(), qd.copy()
         model, data, fid = self.model, self.data, self.frame_id
         # One pass: kinematics (qddot = 0, so the frame acceleration is Jdot qdot), mass matrix
         # (upper triangle), nonlinear effects, joint Jacobians and gravity.

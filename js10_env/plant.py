@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from js10_env.arm import FT_SITE, JOINT_NAMES, TOOL_TIP_SITE, ArmSpec, PlantEffects, build_mjcf
+from js10_env.control.kernels import HAVE_NUMBA, add_sliding_friction, rotate_wrench
 from js10_env.errors import ConfigError, InputError
 
 
@@ -76,8 +77,8 @@ class Plant:
         self.has_ft = spec.tool is not None
         if self.has_ft:
             self.ft_site = self.model.site(FT_SITE).id
-            self._force_adr = self.model.sensor("ft_force").adr[0]
-            self._torque_adr = self.model.sensor("ft_torque").adr[0]
+            self._force_adr = int(self.model.sensor("ft_force").adr[0])
+            self._torque_adr = int(self.model.sensor("ft_torque").adr[0])
         self.torque_limit = np.array(spec.torque_limit)
         self._neg_torque_limit = -self.torque_limit
         self.surface_friction = surface_friction
@@ -91,7 +92,12 @@ class Plant:
             self._contact_force = np.zeros(6)
             self._contact_frame = np.zeros(9)
             self._velocity = np.zeros(6)
+            self._obj_body = int(mujoco.mjtObj.mjOBJ_BODY)
             self._friction_applied = False
+        self.surface_contacts: list[tuple[int, float]] = []
+        """(contact index, normal force N) of the friction pair's contacts in ``data`` now."""
+        self.surface_normal_force = 0.0
+        """Their total normal force (N): the true contact force of the surface on the pad."""
         self.arm_geoms = {
             i for i in range(self.model.ngeom) if int(self.model.geom_bodyid[i]) != 0 and int(self.model.geom_contype[i]) & 1
         }
@@ -104,6 +110,12 @@ class Plant:
         self.data.qpos[:] = q
         self.data.qvel[:] = 0.0 if qd is None else qd
         mujoco.mj_forward(self.model, self.data)
+        self._scan_surface_contacts()
+
+    def forward(self) -> None:
+        """``mj_forward`` at the present state (e.g. after moving a mocap body), contacts rescanned."""
+        mujoco.mj_forward(self.model, self.data)
+        self._scan_surface_contacts()
 
     @property
     def q(self) -> np.ndarray:
@@ -122,7 +134,29 @@ class Plant:
         """One physics step with the present ``data.ctrl`` (and the surface friction, if any)."""
         if self.surface_friction is not None:
             self._apply_surface_friction()
-        mujoco.mj_step(self.model, self.data)
+            mujoco.mj_step(self.model, self.data)
+            self._scan_surface_contacts()
+        else:
+            mujoco.mj_step(self.model, self.data)
+
+    def _scan_surface_contacts(self) -> None:
+        """Find the friction pair's contacts in ``data`` and their normal forces (once per step:
+        the friction of the next step and the env's force metric both use them)."""
+        if self.surface_friction is None:
+            return
+        d = self.data
+        found: list[tuple[int, float]] = []
+        total = 0.0
+        if d.ncon:
+            surface, pad = self._friction_geoms
+            for i, (g1, g2) in enumerate(d.contact.geom.tolist()):
+                if (g1 == surface and g2 == pad) or (g1 == pad and g2 == surface):
+                    mujoco.mj_contactForce(self.model, d, i, self._contact_force)
+                    normal_force = float(self._contact_force[0])
+                    found.append((i, normal_force))
+                    total += normal_force
+        self.surface_contacts = found
+        self.surface_normal_force = total
 
     def _apply_surface_friction(self) -> None:
         """Set the pad body's xfrc_applied to the regularized Coulomb friction of its contacts."""
@@ -131,30 +165,26 @@ class Plant:
         if self._friction_applied:
             d.xfrc_applied[body] = 0.0
             self._friction_applied = False
-        if not d.ncon:
+        if not self.surface_contacts:
             return
         sf = self.surface_friction
-        surface, pad = self._friction_geoms
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = int(con.geom1), int(con.geom2)
-            if not ((g1 == surface and g2 == pad) or (g1 == pad and g2 == surface)):
-                continue
-            mujoco.mj_contactForce(m, d, i, self._contact_force)
-            normal_force = float(self._contact_force[0])
+        for i, normal_force in self.surface_contacts:
             if normal_force <= 0.0:
                 continue
-            point = con.pos.copy()
-            normal = con.frame[:3].copy()
+            con = d.contact[i]
             # Velocity of the pad's material point at the contact (world frame, linear part).
-            mujoco.mj_objectVelocity(m, d, int(mujoco.mjtObj.mjOBJ_BODY), body, self._velocity, 0)  # at the body's COM
-            omega, v_com = self._velocity[:3], self._velocity[3:]
-            v_point = v_com + np.cross(omega, point - d.xipos[body])
-            v_t = v_point - normal * float(normal.dot(v_point))
-            speed = math.sqrt(float(v_t.dot(v_t)) + sf.slip_velocity**2)
-            force = -sf.mu * normal_force * v_t / speed
-            d.xfrc_applied[body, :3] += force
-            d.xfrc_applied[body, 3:] += np.cross(point - d.xipos[body], force)
+            mujoco.mj_objectVelocity(m, d, self._obj_body, body, self._velocity, 0)  # at the body's COM
+            if HAVE_NUMBA:
+                add_sliding_friction(self._velocity, con.pos, d.xipos[body], con.frame[:3], sf.mu, normal_force, sf.slip_velocity, d.xfrc_applied[body])
+            else:
+                point, normal = con.pos.copy(), con.frame[:3].copy()
+                omega, v_com = self._velocity[:3], self._velocity[3:]
+                v_point = v_com + np.cross(omega, point - d.xipos[body])
+                v_t = v_point - normal * float(normal.dot(v_point))
+                speed = math.sqrt(float(v_t.dot(v_t)) + sf.slip_velocity**2)
+                force = -sf.mu * normal_force * v_t / speed
+                d.xfrc_applied[body, :3] += force
+                d.xfrc_applied[body, 3:] += np.cross(point - d.xipos[body], force)
             self._friction_applied = True
 
     def ft_wrench_world(self) -> np.ndarray:
@@ -168,6 +198,8 @@ class Plant:
             raise InputError("this arm has no F/T sensor (tool=None)")
         if not self.sensors_every_step:
             self.update_sensors(forward=True)
+        if HAVE_NUMBA:
+            return rotate_wrench(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr)
         rot = self.data.site_xmat[self.ft_site].reshape(3, 3)
         sd = self.data.sensordata
         f = rot @ sd[self._force_adr : self._force_adr + 3]

@@ -63,9 +63,7 @@ class Circle:
         r = self.radius
         pos = self.center + np.array([r * c, r * sn, 0.0])
         vel = np.array([-r * sn * w * ds, r * c * w * ds, 0.0])
-        acc = np.array(
-            [-r * c * (w * ds) ** 2 - r * sn * w * dds, -r * sn * (w * ds) ** 2 + r * c * w * dds, 0.0]
-        )
+        acc = np.array([-r * c * (w * ds) ** 2 - r * sn * w * dds, -r * sn * (w * ds) ** 2 + r * c * w * dds, 0.0])
         return pos, vel, acc
 
     def at_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -108,6 +106,8 @@ class PhysicsBatch:
     """sum_i (tau_i / tau_max_i)^2 of the applied torques."""
     peak_torque: np.ndarray
     """max_i |tau_i| of the applied torques (N m)."""
+    saturated: np.ndarray
+    """Whether any applied torque is at its joint's limit (the commanded torque was clipped)."""
     speed: np.ndarray
     """Operational-point speed (m/s)."""
     normal_force: np.ndarray
@@ -296,6 +296,7 @@ class SingularApproachTask(Task):
         self.after_settle_n = 0
         self.final_error = math.inf
         self.start_q = None
+        self.step_saturated_fraction = 0.0
 
     def record(self, env: object, batch: PhysicsBatch) -> None:
         super().record(env, batch)
@@ -309,6 +310,7 @@ class SingularApproachTask(Task):
         elif math.isinf(self.settle_time):
             self.settle_time = float(batch.time[0])
         self.peak_torque = max(self.peak_torque, float(batch.peak_torque.max()))
+        self.step_saturated_fraction = float(np.count_nonzero(batch.saturated)) / len(pe)
         speed = batch.speed[settled]
         self.after_settle_sq_speed += float(speed.dot(speed))
         self.after_settle_n += int(settled.sum())
@@ -326,6 +328,8 @@ class SingularApproachTask(Task):
         return {
             "tracking": -min(pos_err / 0.05, 10.0) * 0.1,
             "settled_motion": -(min(speed / 0.05, 10.0) * 0.05 if near else 0.0),
+            # the peak-torque metric: -5 per policy step spent with a joint at its torque limit
+            "saturation": -5.0 * self.step_saturated_fraction,
             "effort": -1e-3 * effort,
         }
 
@@ -543,7 +547,7 @@ class PolishingTask(Task):
             "orientation": -min(ori_err / 0.02, 10.0) * 0.05,
             "force": -min(abs(fn - abs(self.force_setpoint)) / 5.0, 4.0) * 0.25 if in_contact else 0.0,
             "impact": -min(max(peak - abs(self.force_setpoint), 0.0), 2000.0) / 5.0,
-            "approach_time": 0.0 if in_contact else -0.1,
+            "approach_time": 0.0 if in_contact else -0.2,
             "approach_progress": progress,
             "effort": -1e-3 * effort,
         }

@@ -77,6 +77,21 @@ def test_reward_is_the_sum_of_its_terms_and_metrics_come_at_the_end(env_id: str,
     env.close()
 
 
+def test_singular_saturation_reward_follows_the_peak_torque_metric() -> None:
+    """The saturation term is negative exactly while a joint sits at its torque limit: the step
+    command at the baseline's k_p saturates joint 2 at the start, the held target does not."""
+    env = JS10Env(task="SingularApproach")
+    env.reset(seed=0)
+    stiff = env.action_for(400.0, 1.0)
+    _, _, _, _, info = env.step(stiff)
+    assert info["reward_saturation"] < 0.0
+    assert env.task.peak_torque == pytest.approx(float(env.plant.torque_limit.max()))
+    for _ in range(100):
+        _, _, _, _, info = env.step(stiff)
+    assert info["reward_saturation"] == 0.0
+    assert np.all(np.abs(env.last_torque) < env.plant.torque_limit)
+
+
 def test_nan_action_raises_and_out_of_range_is_clipped() -> None:
     env = JS10Env(task="FreeMotion")
     env.reset(seed=0)

@@ -110,3 +110,51 @@ def test_without_numba_everything_falls_back_to_numpy() -> None:
     env = dict(os.environ, JS10_NO_NUMBA="1")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert result.stdout.split() == ["numpy", "numpy", "True"]
+
+
+def test_sliding_friction_and_wrench_rotation_kernels_match_numpy() -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        velocity, point, com = rng.standard_normal(6), rng.standard_normal(3), rng.standard_normal(3)
+        normal = rng.standard_normal(3)
+        normal /= np.linalg.norm(normal)
+        mu, fn, slip = 0.3, 7.0, 0.005
+        xfrc = rng.standard_normal(6)
+        expected = xfrc.copy()
+        v_point = velocity[3:] + np.cross(velocity[:3], point - com)
+        v_t = v_point - normal * normal.dot(v_point)
+        force = -mu * fn * v_t / np.sqrt(v_t.dot(v_t) + slip**2)
+        expected[:3] += force
+        expected[3:] += np.cross(point - com, force)
+        kernels.add_sliding_friction(velocity, point, com, normal, mu, fn, slip, xfrc)
+        assert np.allclose(xfrc, expected, rtol=1e-13, atol=1e-13)
+        rot = pin.exp3(rng.standard_normal(3))
+        data = rng.standard_normal(8)
+        out = kernels.rotate_wrench(rot.reshape(-1), data, 1, 5)
+        assert np.allclose(out, np.concatenate((rot @ data[1:4], rot @ data[5:8])), rtol=1e-14, atol=1e-14)
+
+
+def test_obstacle_psp_kernel_equals_the_numpy_psps_and_eq_4_6_torque() -> None:
+    """The kernel's own chain kinematics give the same PSP clearance, speed and Gamma_o as the
+    env's Pinocchio-frame PSPs and obstacle_avoidance_torque, near and far from the sphere."""
+    from js10_env.control.osc import obstacle_avoidance_torque
+    from js10_env.env import JS10Env
+
+    env = JS10Env(task="ObstacleCircling")
+    env.reset(seed=3)
+    assert env._psp_kernel_args is not None
+    rng = np.random.default_rng(5)
+    active = 0
+    for _ in range(200):
+        q = env.task.q_seed + rng.uniform(-0.8, 0.8, 6)
+        st = env.model.update(q, rng.uniform(-1, 1, 6))
+        torque, worst, fastest = env._psp_kernel(st, True)
+        _, _, _, worst_np, fastest_np = env._psps(st)
+        assert worst == pytest.approx(worst_np, abs=1e-12) and fastest == pytest.approx(fastest_np, rel=1e-12, abs=1e-12)
+        points, jacs, radii, _, _ = env._psps(st, within=env.obstacle_influence)
+        expected = np.zeros(6)
+        if points:
+            expected = obstacle_avoidance_torque(points, jacs, radii, st.mass_matrix_inv, env.task.obstacle, env.obstacle_gain, env.obstacle_influence)[0]
+        active += bool(np.any(expected))
+        assert np.allclose(torque, expected, rtol=0, atol=1e-12 * (1.0 + np.abs(expected).max()))
+    assert active > 20  # the potential acted in a good share of the states

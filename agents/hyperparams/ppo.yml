@@ -34,9 +34,12 @@ JS10/FreeMotion-v0: &ppo-defaults
   # friction), stiffness fixed (the baseline is at the top of its range), zeta at a quarter range.
   env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]}
 
+# The stiffness residual reaches k_p 40 (scale 1): a policy that lowers k_p while the step's error
+# is large keeps joint 2 off its torque limit (the peak-torque metric, the saturation reward).
 JS10/SingularApproach-v0:
   <<: *ppo-defaults
-  env_kwargs: {residual_base: {kp: 400.0}, residual_scale: [0.25, 0.25, 0.25, 0.5, 0.5, 0.5, 0.5]}
+  n_timesteps: 150000
+  env_kwargs: {residual_base: {kp: 400.0}, residual_scale: [0.25, 0.25, 0.25, 1.0, 1.0, 1.0, 0.5]}
 
 JS10/ObstacleCircling-v0:
   <<: *ppo-defaults
@@ -44,10 +47,11 @@ JS10/ObstacleCircling-v0:
 
 JS10/Polishing-v0:
   <<: *ppo-defaults
-  n_timesteps: 120000
+  n_timesteps: 250000
   gamma: 0.99
   # The policy learns the approach: residuals on the force offset (half range) and the two
-  # damping gains (whole range); offsets, stiffness and zeta stay at the thesis values (scale 0).
+  # damping gains (whole range: 1.2 lets the eq. 4.19 gain reach 0 from the baseline's 60);
+  # offsets, stiffness and zeta stay at the thesis values (scale 0).
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 60.0}
-    residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5, 1.0, 1.0]
+    residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5, 1.2, 1.0]

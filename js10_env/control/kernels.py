@@ -381,3 +381,204 @@ def osc_torque(
             acc += jac[j, i] * task_force[j]
         torque[i] = acc + tail[i]
     return 0, torque, f_star, gamma0, lam, err
+
+
+@_jit
+def add_sliding_friction(
+    velocity: np.ndarray, point: np.ndarray, com: np.ndarray, normal: np.ndarray, mu: float, normal_force: float, slip_velocity: float, xfrc: np.ndarray
+) -> None:
+    """Add the regularized Coulomb friction of one contact to a body's ``xfrc_applied`` row:
+    F = -mu F_n v_t / sqrt(|v_t|^2 + v_s^2) at ``point``, v_t the tangential velocity of the
+    body's material point there; ``velocity`` is (omega, v_com) from ``mj_objectVelocity``."""
+    rx, ry, rz = point[0] - com[0], point[1] - com[1], point[2] - com[2]
+    wx, wy, wz = velocity[0], velocity[1], velocity[2]
+    vx = velocity[3] + wy * rz - wz * ry
+    vy = velocity[4] + wz * rx - wx * rz
+    vz = velocity[5] + wx * ry - wy * rx
+    vn = normal[0] * vx + normal[1] * vy + normal[2] * vz
+    tx, ty, tz = vx - normal[0] * vn, vy - normal[1] * vn, vz - normal[2] * vn
+    scale = -mu * normal_force / math.sqrt(tx * tx + ty * ty + tz * tz + slip_velocity * slip_velocity)
+    fx, fy, fz = scale * tx, scale * ty, scale * tz
+    xfrc[0] += fx
+    xfrc[1] += fy
+    xfrc[2] += fz
+    xfrc[3] += ry * fz - rz * fy
+    xfrc[4] += rz * fx - rx * fz
+    xfrc[5] += rx * fy - ry * fx
+
+
+@_jit
+def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int) -> np.ndarray:
+    """(R f, R t) (6,): a force/torque sensor pair from its site frame into the world frame."""
+    out = np.zeros(6)
+    for i in range(3):
+        for j in range(3):
+            out[i] += site_xmat[3 * i + j] * sensordata[force_adr + j]
+            out[3 + i] += site_xmat[3 * i + j] * sensordata[torque_adr + j]
+    return out
+
+
+@_jit
+def obstacle_psp_torque(
+    q: np.ndarray,
+    qd: np.ndarray,
+    joint_placements: np.ndarray,
+    segment_joint: np.ndarray,
+    segment_placements: np.ndarray,
+    segment_start: np.ndarray,
+    segment_end: np.ndarray,
+    segment_radius: np.ndarray,
+    center: np.ndarray,
+    obstacle_radius: float,
+    gain: float,
+    influence: float,
+    floor: float,
+    mass_inv: np.ndarray,
+    with_torque: bool,
+) -> tuple[np.ndarray, float, float]:
+    """Gamma_o = sum_i J_i^T Lambda_i F*_psp_i of eq. 4.5-4.7 over the PSPs of a serial chain of
+    z-axis revolute joints (the JS-10 as Pinocchio loads it), with its own forward kinematics:
+    oMi = oMi-1 jointPlacement_i Rz(q_i); a segment's PSP is its point closest to the obstacle's
+    centre, J_i its translational Jacobian, z_k x (x_i - o_k) for the joints k up to its body's.
+
+    Returns (Gamma_o (n,), the smallest PSP clearance, the fastest PSP speed |J_i qdot|). With
+    ``with_torque`` False only the clearance and speed are computed. Same law as
+    :func:`~js10_env.control.osc.obstacle_avoidance_torque` on the env's PSPs (tested).
+    """
+    n = q.shape[0]
+    rot = np.empty((n, 3, 3))
+    origin = np.empty((n, 3))
+    prev_r = np.eye(3)
+    prev_p = np.zeros(3)
+    for i in range(n):
+        jp = joint_placements[i]
+        # frame of joint i before its rotation: prev * jointPlacement
+        r0 = np.empty((3, 3))
+        for a in range(3):
+            origin[i, a] = prev_p[a] + prev_r[a, 0] * jp[0, 3] + prev_r[a, 1] * jp[1, 3] + prev_r[a, 2] * jp[2, 3]
+            for b in range(3):
+                r0[a, b] = prev_r[a, 0] * jp[0, b] + prev_r[a, 1] * jp[1, b] + prev_r[a, 2] * jp[2, b]
+        c, s = math.cos(q[i]), math.sin(q[i])
+        for a in range(3):  # times Rz(q_i)
+            rot[i, a, 0] = r0[a, 0] * c + r0[a, 1] * s
+            rot[i, a, 1] = -r0[a, 0] * s + r0[a, 1] * c
+            rot[i, a, 2] = r0[a, 2]
+        prev_r = rot[i]
+        prev_p = origin[i]
+    torque = np.zeros(n)
+    worst = math.inf
+    fastest = 0.0
+    jv = np.empty((3, n))
+    for g in range(segment_joint.shape[0]):
+        j = segment_joint[g]
+        sp = segment_placements[g]
+        rf = np.empty((3, 3))
+        of = np.empty(3)
+        for a in range(3):
+            of[a] = origin[j, a] + rot[j, a, 0] * sp[0, 3] + rot[j, a, 1] * sp[1, 3] + rot[j, a, 2] * sp[2, 3]
+            for b in range(3):
+                rf[a, b] = rot[j, a, 0] * sp[0, b] + rot[j, a, 1] * sp[1, b] + rot[j, a, 2] * sp[2, b]
+        # closest point of the segment (body frame) to the obstacle centre
+        local = np.empty(3)
+        for b in range(3):
+            local[b] = rf[0, b] * (center[0] - of[0]) + rf[1, b] * (center[1] - of[1]) + rf[2, b] * (center[2] - of[2])
+        axis = segment_end[g] - segment_start[g]
+        length_sq = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]
+        u = 0.0
+        if length_sq > 0.0:
+            for b in range(3):
+                u += (local[b] - segment_start[g, b]) * axis[b]
+            u = min(max(u / length_sq, 0.0), 1.0)
+        offset = segment_start[g] + u * axis
+        point = np.empty(3)
+        for a in range(3):
+            point[a] = of[a] + rf[a, 0] * offset[0] + rf[a, 1] * offset[1] + rf[a, 2] * offset[2]
+        dx, dy, dz = point[0] - center[0], point[1] - center[1], point[2] - center[2]
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        clearance = dist - obstacle_radius - segment_radius[g]
+        worst = min(worst, clearance)
+        for k in range(n):  # J_v columns: z_k x (x - o_k) for k <= j, zero beyond
+            if k <= j:
+                zx, zy, zz = rot[k, 0, 2], rot[k, 1, 2], rot[k, 2, 2]
+                rx, ry, rz = point[0] - origin[k, 0], point[1] - origin[k, 1], point[2] - origin[k, 2]
+                jv[0, k] = zy * rz - zz * ry
+                jv[1, k] = zz * rx - zx * rz
+                jv[2, k] = zx * ry - zy * rx
+            else:
+                jv[0, k] = jv[1, k] = jv[2, k] = 0.0
+        speed_sq = 0.0
+        for a in range(3):
+            v = 0.0
+            for k in range(n):
+                v += jv[a, k] * qd[k]
+            speed_sq += v * v
+        fastest = max(fastest, math.sqrt(speed_sq))
+        if not with_torque or clearance >= influence or dist < 1e-12:
+            continue
+        f = max(clearance, 1e-3)  # F*_psp = -grad U_o (eq. 4.7)
+        magnitude = gain * (1.0 / f - 1.0 / influence) / (f * f)
+        force = np.empty(3)
+        force[0], force[1], force[2] = magnitude * dx / dist, magnitude * dy / dist, magnitude * dz / dist
+        if force[0] == 0.0 and force[1] == 0.0 and force[2] == 0.0:
+            continue
+        # Lambda_i = (J_i A^-1 J_i^T)^-1, robust as task_inertia (eq. 3.40)
+        jai = np.zeros((3, n))
+        for a in range(3):
+            for b in range(n):
+                acc = 0.0
+                for m in range(n):
+                    acc += jv[a, m] * mass_inv[m, b]
+                jai[a, b] = acc
+        lam_inv = np.empty((3, 3))
+        for a in range(3):
+            for b in range(3):
+                acc = 0.0
+                for m in range(n):
+                    acc += jai[a, m] * jv[b, m]
+                lam_inv[a, b] = acc
+        lam, ok = invert(lam_inv)
+        trace = lam[0, 0] + lam[1, 1] + lam[2, 2]
+        if not (ok and 0.0 < trace < 1.0 / floor):
+            sym = 0.5 * (lam_inv + lam_inv.T)
+            sigma, vecs = symmetric_eigen(sym)
+            for a in range(3):
+                for b in range(3):
+                    acc = 0.0
+                    for m in range(3):
+                        sm = sigma[m]
+                        inv_s = 1.0 / sm if sm >= floor else max(sm, 0.0) / (floor * floor)
+                        acc += vecs[a, m] * inv_s * vecs[b, m]
+                    lam[a, b] = acc
+        task_force = np.empty(3)
+        for a in range(3):
+            task_force[a] = lam[a, 0] * force[0] + lam[a, 1] * force[1] + lam[a, 2] * force[2]
+        for k in range(n):
+            torque[k] += jv[0, k] * task_force[0] + jv[1, k] * task_force[1] + jv[2, k] * task_force[2]
+    return torque, worst, fastest
+
+
+@_jit
+def apply_and_record(
+    torque: np.ndarray,
+    limit: np.ndarray,
+    ctrl: np.ndarray,
+    i: int,
+    torques: np.ndarray,
+    position: np.ndarray,
+    positions: np.ndarray,
+    twist: np.ndarray,
+    speeds: np.ndarray,
+    error: np.ndarray,
+    orientation_errors: np.ndarray,
+) -> None:
+    """One physics step's bookkeeping in the env: the torque clipped to the actuator limits into
+    ``ctrl`` and row ``i`` of ``torques``; the operational point's position, speed |v| and
+    rotation-error norm |error[3:]| into row ``i`` of the batch arrays."""
+    for j in range(torque.shape[0]):
+        value = min(max(torque[j], -limit[j]), limit[j])
+        ctrl[j] = value
+        torques[i, j] = value
+    for j in range(3):
+        positions[i, j] = position[j]
+    speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+    orientation_errors[i] = math.sqrt(error[3] * error[3] + error[4] * error[4] + error[5] * error[5])

@@ -272,9 +272,12 @@ def _check_vector(name: str, value: np.ndarray, size: int) -> np.ndarray:
     return arr
 
 
-def _per_axis(name: str, value: float | tuple[float, ...], low: float, high: float) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy() if np.ndim(value) == 0 else np.asarray(value, dtype=float)
-    if arr.shape != (6,) or not np.all(np.isfinite(arr)) or np.any(arr < low) or np.any(arr > high):
+def _per_axis(name: str, value: float | tuple[float, ...] | np.ndarray, low: float, high: float) -> np.ndarray:
+    """``value`` as 6 floats (a copy), each within [low, high] (NaN and inf fail the bounds)."""
+    arr = np.array(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(6, float(arr))
+    if arr.shape != (6,) or not (low <= arr.min() and arr.max() <= high):
         raise ConfigError(f"{name} must be a number or 6 numbers in [{low}, {high}], got {value!r}")
     return arr
 
@@ -476,8 +479,8 @@ class OperationalSpaceController:
 
     def set_gains(self, kp: np.ndarray, damping_ratio: np.ndarray) -> None:
         """Variable impedance: new k_p (6,) and damping ratios (6,), checked."""
-        self.kp = _per_axis("kp", tuple(kp), 0.0, 1e5)
-        zeta = _per_axis("damping_ratio", tuple(damping_ratio), 0.0, 10.0)
+        self.kp = _per_axis("kp", kp, 0.0, 1e5)
+        zeta = _per_axis("damping_ratio", damping_ratio, 0.0, 10.0)
         self.kv = 2.0 * zeta * np.sqrt(self.kp)
         self._set_axis_gains()
 
