@@ -29,7 +29,6 @@ from js10_env.control.osc import (
     MotionTarget,
     OperationalSpaceController,
     OSCConfig,
-    approach_damping_gain,
     obstacle_avoidance_torque,
 )
 from js10_env.errors import ConfigError
@@ -455,10 +454,9 @@ class JS10Env(gym.Env):
     def _read_ft(self, noise: np.ndarray | None = None) -> np.ndarray:
         """The wrist F/T reading: tared, with the plant's sensor noise, as the wrench the tool
         applies to the environment (the thesis's F_contact)."""
-        raw = self.plant.ft_wrench_world() - self.ft_tare
         if noise is None:
-            noise = self.np_random.standard_normal(6) * self._ft_noise if self._has_ft_noise else None
-        self.ft_reading = raw + noise if noise is not None else raw
+            noise = self.np_random.standard_normal(6) * self._ft_noise if self._has_ft_noise else np.zeros(6)
+        self.ft_reading = self.plant.ft_wrench_world(self.ft_tare, noise)
         return self.ft_reading
 
     def _physics_steps(self) -> tuple[Any, bool]:
@@ -479,6 +477,9 @@ class JS10Env(gym.Env):
         target = MotionTarget(target_pos[0], self.target_rotation, vel6[0], acc6[0])
         polishing = self.is_polishing
         noise = self.np_random.standard_normal((n_steps, 6)) * self._ft_noise if polishing and self._has_ft_noise else None
+        if polishing:
+            zero_noise, extra_buf = np.zeros(6), np.zeros(6)
+            surface_z, threshold, kd_approach = task.surface_z, self.approach_threshold, self.kd_approach  # type: ignore[attr-defined]
         six_axes = len(task.task_axes) == 6
         avoid = self.obstacle_avoidance and self._obstacle_near()
         limit, neg_limit = plant.torque_limit, -plant.torque_limit
@@ -500,15 +501,16 @@ class JS10Env(gym.Env):
             target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
             force = wrench = extra = null_torque = None
             if polishing:
-                wrench = self._read_ft(None if noise is None else noise[i])
+                wrench = self._read_ft(zero_noise if noise is None else noise[i])
                 force = self.force_target
                 if -wrench[2] > self.impact_detect_force:
                     self.contact_latched = True
-                gain = approach_damping_gain(float(state.position[2]) - task.surface_z, self.kd_approach, self.approach_threshold)  # type: ignore[attr-defined]
+                gap = float(state.position[2]) - surface_z
+                gain = kd_approach * (1.0 - max(gap, 0.0) / threshold) if gap < threshold else 0.0  # eq. 4.19
                 if self.contact_latched:
-                    gain += self.kd_contact
+                    gain += self.kd_contact  # eq. 4.18
                 if gain > 0:
-                    extra = np.zeros(6)
+                    extra = extra_buf  # read by compute right away
                     extra[2] = -gain * state.twist[2]
             if avoid:
                 null_torque = self._obstacle_torque(state)

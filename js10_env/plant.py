@@ -79,6 +79,7 @@ class Plant:
             self.ft_site = self.model.site(FT_SITE).id
             self._force_adr = int(self.model.sensor("ft_force").adr[0])
             self._torque_adr = int(self.model.sensor("ft_torque").adr[0])
+        self._zeros6 = np.zeros(6)
         self.torque_limit = np.array(spec.torque_limit)
         self._neg_torque_limit = -self.torque_limit
         self.surface_friction = surface_friction
@@ -187,9 +188,10 @@ class Plant:
                 d.xfrc_applied[body, 3:] += np.cross(point - d.xipos[body], force)
             self._friction_applied = True
 
-    def ft_wrench_world(self) -> np.ndarray:
-        """Noise-free F/T reading as the wrench the tool applies to the sensor's outside
-        (environment plus the tool's own weight and inertia), in the world frame (6,).
+    def ft_wrench_world(self, tare: np.ndarray | None = None, noise: np.ndarray | None = None) -> np.ndarray:
+        """F/T reading as the wrench the tool applies to the sensor's outside (environment plus
+        the tool's own weight and inertia), in the world frame (6,), less ``tare`` and plus
+        ``noise`` if given (noise-free and untared by default).
 
         MuJoCo's force/torque sensors give the force the child (tool) exerts on its parent in
         the site frame, with sign such that a tool hanging at rest reads its weight along -z.
@@ -198,13 +200,15 @@ class Plant:
             raise InputError("this arm has no F/T sensor (tool=None)")
         if not self.sensors_every_step:
             self.update_sensors(forward=True)
+        tare = self._zeros6 if tare is None else tare
+        noise = self._zeros6 if noise is None else noise
         if HAVE_NUMBA:
-            return rotate_wrench(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr)
+            return rotate_wrench(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr, tare, noise)
         rot = self.data.site_xmat[self.ft_site].reshape(3, 3)
         sd = self.data.sensordata
         f = rot @ sd[self._force_adr : self._force_adr + 3]
         t = rot @ sd[self._torque_adr : self._torque_adr + 3]
-        return np.concatenate([f, t])
+        return np.concatenate([f, t]) - tare + noise
 
     def update_sensors(self, forward: bool = False) -> None:
         """Compute the F/T sensor, also when it is skipped in ``mj_step``: with ``forward`` at the

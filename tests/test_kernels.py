@@ -130,8 +130,9 @@ def test_sliding_friction_and_wrench_rotation_kernels_match_numpy() -> None:
         assert np.allclose(xfrc, expected, rtol=1e-13, atol=1e-13)
         rot = pin.exp3(rng.standard_normal(3))
         data = rng.standard_normal(8)
-        out = kernels.rotate_wrench(rot.reshape(-1), data, 1, 5)
-        assert np.allclose(out, np.concatenate((rot @ data[1:4], rot @ data[5:8])), rtol=1e-14, atol=1e-14)
+        tare, noise = rng.standard_normal(6), rng.standard_normal(6)
+        out = kernels.rotate_wrench(rot.reshape(-1), data, 1, 5, tare, noise)
+        assert np.allclose(out, np.concatenate((rot @ data[1:4], rot @ data[5:8])) - tare + noise, rtol=1e-14, atol=1e-14)
 
 
 def test_obstacle_psp_kernel_equals_the_numpy_psps_and_eq_4_6_torque() -> None:

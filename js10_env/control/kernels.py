@@ -408,13 +408,16 @@ def add_sliding_friction(
 
 
 @_jit
-def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int) -> np.ndarray:
-    """(R f, R t) (6,): a force/torque sensor pair from its site frame into the world frame."""
+def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int, tare: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """(R f, R t) - tare + noise (6,): a force/torque sensor pair from its site frame into the
+    world frame, tared, with the sensor noise added."""
     out = np.zeros(6)
     for i in range(3):
         for j in range(3):
             out[i] += site_xmat[3 * i + j] * sensordata[force_adr + j]
             out[3 + i] += site_xmat[3 * i + j] * sensordata[torque_adr + j]
+    for i in range(6):
+        out[i] = out[i] - tare[i] + noise[i]
     return out
 
 
