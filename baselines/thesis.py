@@ -74,6 +74,12 @@ _SINGULAR_KP = 400.0  # settles in every episode, fastest; kp 900 fails to settl
 _POLISH_KP = 2500.0  # path RMSE 0.33 mm (kp 1600: 0.50 mm), impact unchanged
 _KD_IMPACT = 100.0  # rebound peak 18 N (Kd 20: 75 N); the first peak cannot change (1.4 kN)
 _KD_APPROACH = 60.0  # eq. 4.19: impact 40 N at 2.8 s; Kd 80 gives 34 N but 3.7 s (budget 3 s)
+# ObstacleCircling k_o (tuning seeds, 10 episodes): with the thesis's laws no k_o avoids every
+# early end (1e-3 collides, 2e-3 ends 1 in 10 at a joint limit, 5e-3 and 1e-2 3 in 10), so the
+# env default 2e-3 stays; with the joint-limit potential (gain 200) every k_o from 2e-3 ends no
+# episode early and 1e-2 tracks best (0.52 mm) with the widest clearance (51 mm).
+_OBSTACLE_GAIN_JL = 1e-2
+_JOINT_LIMIT_GAIN = 200.0
 _LITERAL = {"inertia_inverse": "plain", "compensate_null_space_bias": False}
 """The thesis's literal law for SingularApproach: plain inverse, Gamma = J^T F + N^T Gamma_0."""
 
@@ -113,6 +119,14 @@ _VARIANTS = (
     ),
     BaselineVariant(
         "obstacle-on", "JS10/ObstacleCircling-v0", {"obstacle_avoidance": True}, "circle, link potential fields (eq. 4.5-4.7)", "Fig. 5.16", {"kp": _FREE_KP}
+    ),
+    BaselineVariant(
+        "obstacle-on-joint-limits",
+        "JS10/ObstacleCircling-v0",
+        {"obstacle_avoidance": True, "obstacle_gain": _OBSTACLE_GAIN_JL, "joint_limit_gain": _JOINT_LIMIT_GAIN},
+        "beyond the thesis: eq. 4.5-4.7 with a stronger potential plus a null-space joint-limit potential",
+        "— (not in the thesis)",
+        {"kp": _FREE_KP},
     ),
     BaselineVariant(
         "polishing-no-damping", "JS10/Polishing-v0", {}, "no approach damping (case 1)", "Fig. 5.17", {"kp": _POLISH_KP}

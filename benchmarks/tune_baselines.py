@@ -59,10 +59,17 @@ def main() -> None:
             m = score("JS10/SingularApproach-v0", osc, {"kp": kp}, n)
             show(f"kp={kp:g}", m, ("settled", "settling_time_s", "peak_torque_Nm", "residual_speed_mm_s", "final_error_mm"))
     if "obstacle" in args.only:
+        names = ("position_rmse_mm", "min_clearance_mm", "collision_count", "terminated")
         print("ObstacleCircling with avoidance: rule = no collision, then lowest position RMSE")
         for kp in (400.0, 900.0, 1600.0, 2500.0):
             m = score("JS10/ObstacleCircling-v0", {"obstacle_avoidance": True}, {"kp": kp}, n)
-            show(f"kp={kp:g}", m, ("position_rmse_mm", "min_clearance_mm", "collision_count", "terminated"))
+            show(f"kp={kp:g}", m, names)
+        print("ObstacleCircling potential gain k_o (kp = 2500), thesis laws and with the joint-limit potential:")
+        print("  rule = no collision and no early termination, then lowest position RMSE")
+        for jl in (0.0, 200.0):
+            for gain in (1e-3, 2e-3, 5e-3, 1e-2):
+                kwargs = {"obstacle_avoidance": True, "obstacle_gain": gain, "joint_limit_gain": jl}
+                show(f"obstacle_gain={gain:g} joint_limit_gain={jl:g}", score("JS10/ObstacleCircling-v0", kwargs, {"kp": 2500.0}, n), names)
     if "polishing" in args.only:
         names = ("impact_peak_N", "rebound_peak_N", "time_to_contact_s", "force_rmse_N", "path_rmse_mm", "terminated")
         print("Polishing motion stiffness (eq. 4.19 with Kd = 60): rule = lowest path RMSE")

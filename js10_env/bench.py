@@ -224,11 +224,18 @@ def _criterion_met(rule: str, learned: dict[str, float], base: dict[str, float])
     raise ValueError(f"unknown rule {rule!r}")
 
 
+#: Scripted variants beyond the thesis that a learned policy is also compared with (information
+#: rows of the verdict table: the thesis variant above decides the verdict, as the issue asks).
+ALSO_COMPARED: dict[str, str] = {"JS10/ObstacleCircling-v0": "baseline:obstacle-on-joint-limits"}
+
+
 def verdict_markdown(records: Sequence[EvalResult]) -> str:
     """Per task: does the learned policy (pooled over its seeds when there are several) beat the
     best thesis variant on the issue's criteria? Computed from the records, never typed in."""
     lines: list[str] = []
-    for env_id, (base_spec, criteria) in BEAT_CRITERIA.items():
+    comparisons = [(env_id, spec, criteria, False) for env_id, (spec, criteria) in BEAT_CRITERIA.items()]
+    comparisons += [(env_id, spec, BEAT_CRITERIA[env_id][1], True) for env_id, spec in ALSO_COMPARED.items()]
+    for env_id, base_spec, criteria, extra in comparisons:
         base = next((r for r in records if r.env_id == env_id and r.policy == base_spec), None)
         learned = [r for r in records if r.env_id == env_id and not r.policy.startswith("baseline:")]
         pooled = [r for r in learned if r.policy.endswith("seeds pooled)")]
@@ -246,7 +253,10 @@ def verdict_markdown(records: Sequence[EvalResult]) -> str:
                 met = _criterion_met(rule, lm, bm)
                 ok &= met
                 cells.append(f"{metric} ({rule.replace('_', ' ')}): {lm['mean']:.4g} vs {bm['mean']:.4g} {'yes' if met else 'NO'}")
-            lines.append(f"| {env_id} | `{r.policy}` vs `{base_spec}` | {'; '.join(cells)} | **{'beats it' if ok else 'does not beat it'}** |")
+            outcome = f"**{'beats it' if ok else 'does not beat it'}**"
+            if extra:  # a scripted variant beyond the thesis: information, not the verdict
+                outcome = f"(not a thesis variant) {'better' if ok else 'not better'}"
+            lines.append(f"| {env_id} | `{r.policy}` vs `{base_spec}` | {'; '.join(cells)} | {outcome} |")
     if not lines:
         return ""
     head = "| task | learned vs best thesis variant | criteria (learned vs baseline mean) | verdict |\n|---|---|---|---|\n"

@@ -29,6 +29,7 @@ from js10_env.control.osc import (
     MotionTarget,
     OperationalSpaceController,
     OSCConfig,
+    joint_limit_torque,
     obstacle_avoidance_torque,
 )
 from js10_env.errors import ConfigError
@@ -124,6 +125,9 @@ class JS10Env(gym.Env):
             dict of its fields (e.g. ``{"null_space_dissipation": 0.0}``).
         obstacle_avoidance: apply the potential field of eq. 4.5-4.7 (ObstacleCircling).
         obstacle_gain / obstacle_influence: k_o and f(X_o) of eq. 4.7.
+        joint_limit_gain / joint_limit_margin: null-space joint-limit potential (1/s^2, rad;
+            :func:`~js10_env.control.osc.joint_limit_torque`, beyond the thesis), acting within the
+            margin of a joint limit; gain 0 (default) leaves it off, as in the thesis.
         impact_detect_force: measured F/T normal force (N) that detects the impact and switches on
             the after-impact damping (eq. 4.18); above the F/T noise and the tool's inertial
             reading during the approach (about 4 N at the start), far below an impact.
@@ -161,6 +165,8 @@ class JS10Env(gym.Env):
         obstacle_avoidance: bool = True,
         obstacle_gain: float = 2e-3,
         obstacle_influence: float = 0.15,
+        joint_limit_gain: float = 0.0,
+        joint_limit_margin: float = 0.4,
         impact_detect_force: float = 10.0,
         force_safety_limit: float = 3000.0,
         terminate_on_collision: bool = True,
@@ -212,6 +218,10 @@ class JS10Env(gym.Env):
         self.obstacle_avoidance = obstacle_avoidance and isinstance(self.task, ObstacleCirclingTask)
         self.obstacle_gain = obstacle_gain
         self.obstacle_influence = obstacle_influence
+        if not (math.isfinite(joint_limit_gain) and joint_limit_gain >= 0 and math.isfinite(joint_limit_margin) and joint_limit_margin > 0):
+            raise ConfigError(f"joint_limit_gain must be >= 0 and joint_limit_margin > 0 rad, got {joint_limit_gain!r}, {joint_limit_margin!r}")
+        self.joint_limit_gain = joint_limit_gain
+        self.joint_limit_margin = joint_limit_margin
         self.force_safety_limit = force_safety_limit
         self.terminate_on_collision = terminate_on_collision
         self.impact_detect_force = impact_detect_force
@@ -266,6 +276,8 @@ class JS10Env(gym.Env):
         self._segments = link_segments(m, self.plant.arm_geoms)
         self._segment_frames = [self.model.frame_id_of(seg.frame) for seg in self._segments]
         self._psp_kernel_args = self._psp_chain() if HAVE_NUMBA else None
+        self._q_lower = np.array(self.model.model.lowerPositionLimit)
+        self._q_upper = np.array(self.model.model.upperPositionLimit)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
@@ -482,6 +494,8 @@ class JS10Env(gym.Env):
             surface_z, threshold, kd_approach = task.surface_z, self.approach_threshold, self.kd_approach  # type: ignore[attr-defined]
         six_axes = len(task.task_axes) == 6
         avoid = self.obstacle_avoidance and self._obstacle_near()
+        jl_gain, jl_margin = self.joint_limit_gain, self.joint_limit_margin
+        jl_lower, jl_upper = self._q_lower, self._q_upper
         limit, neg_limit = plant.torque_limit, -plant.torque_limit
         warnings = d.warning.number  # a live view of MuJoCo's warning counters
         bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
@@ -490,6 +504,7 @@ class JS10Env(gym.Env):
         torques = np.empty((n_steps, 6))
         speeds = np.empty(n_steps)
         ori_err = np.zeros(n_steps)
+        demands = np.empty(n_steps)
         normal = np.zeros(n_steps)
         touch = np.zeros(n_steps, dtype=bool)
         trace = self.record_trace
@@ -514,10 +529,14 @@ class JS10Env(gym.Env):
                     extra[2] = -gain * state.twist[2]
             if avoid:
                 null_torque = self._obstacle_torque(state)
+            if jl_gain:
+                jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                null_torque = jl if null_torque is None else null_torque + jl
             out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt)
             if HAVE_NUMBA:
-                apply_and_record(out.torque, limit, d.ctrl, i, torques, state.position, positions, state.twist, speeds, out.error, ori_err)
+                apply_and_record(out.torque, limit, d.ctrl, i, torques, demands, state.position, positions, state.twist, speeds, out.error, ori_err)
             else:
+                demands[i] = float(np.max(np.abs(out.torque) / limit))
                 np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
                 torques[i] = d.ctrl
                 positions[i] = state.position
@@ -564,7 +583,7 @@ class JS10Env(gym.Env):
             orientation_error=ori_err[:done],
             effort=np.einsum("ij,ij->i", scaled, scaled),
             peak_torque=np.abs(torques[:done]).max(axis=1),
-            saturated=np.any(np.abs(torques[:done]) >= limit * (1.0 - 1e-9), axis=1),
+            torque_demand=demands[:done],
             speed=speeds[:done],
             normal_force=normal[:done],
             obstacle_contact=touch[:done],

@@ -106,8 +106,9 @@ class PhysicsBatch:
     """sum_i (tau_i / tau_max_i)^2 of the applied torques."""
     peak_torque: np.ndarray
     """max_i |tau_i| of the applied torques (N m)."""
-    saturated: np.ndarray
-    """Whether any applied torque is at its joint's limit (the commanded torque was clipped)."""
+    torque_demand: np.ndarray
+    """max_i |tau_i| / tau_max_i of the commanded torques before the actuator limits (>= 1: a
+    joint is at its limit, the commanded torque was clipped)."""
     speed: np.ndarray
     """Operational-point speed (m/s)."""
     normal_force: np.ndarray
@@ -296,7 +297,7 @@ class SingularApproachTask(Task):
         self.after_settle_n = 0
         self.final_error = math.inf
         self.start_q = None
-        self.step_saturated_fraction = 0.0
+        self.step_overload = 0.0
 
     def record(self, env: object, batch: PhysicsBatch) -> None:
         super().record(env, batch)
@@ -310,7 +311,8 @@ class SingularApproachTask(Task):
         elif math.isinf(self.settle_time):
             self.settle_time = float(batch.time[0])
         self.peak_torque = max(self.peak_torque, float(batch.peak_torque.max()))
-        self.step_saturated_fraction = float(np.count_nonzero(batch.saturated)) / len(pe)
+        # torque demand above 90 % of the limit, in tenths, capped at 3 (30 % over the limit)
+        self.step_overload = float(np.minimum(np.maximum(batch.torque_demand - 0.9, 0.0) / 0.1, 3.0).mean())
         speed = batch.speed[settled]
         self.after_settle_sq_speed += float(speed.dot(speed))
         self.after_settle_n += int(settled.sum())
@@ -328,8 +330,8 @@ class SingularApproachTask(Task):
         return {
             "tracking": -min(pos_err / 0.05, 10.0) * 0.1,
             "settled_motion": -(min(speed / 0.05, 10.0) * 0.05 if near else 0.0),
-            # the peak-torque metric: -5 per policy step spent with a joint at its torque limit
-            "saturation": -5.0 * self.step_saturated_fraction,
+            # the peak-torque metric: torque demand above 90 % of a joint's limit (eq. in README)
+            "saturation": -2.0 * self.step_overload,
             "effort": -1e-3 * effort,
         }
 

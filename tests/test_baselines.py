@@ -99,6 +99,37 @@ def test_obstacle_potential_fields_keep_the_links_clear_and_without_them_the_arm
     assert np.all(clearance[np.isfinite(clearance)] > 0)
 
 
+def randomized_episode(name: str, seed: int) -> tuple[dict[str, float], dict]:
+    variant = get_variant(name)
+    env = gym.make(variant.env_id, **variant.env_kwargs)
+    policy = variant.make_policy(env)
+    obs, _ = env.reset(seed=seed)
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            return info["episode_metrics"], info
+
+
+def test_joint_limit_potential_clears_the_episode_where_the_thesis_laws_hit_the_sphere() -> None:
+    """Evaluation seed 1 000 009: the thesis's potential (k_o = 2e-3) lets the forearm touch the
+    sphere, a stronger one alone drives the wrist into its limit (README, "Baselines"); with the
+    null-space joint-limit potential (beyond the thesis) the episode ends clear and on track."""
+    _, info = randomized_episode("obstacle-on", 1_000_009)
+    assert info["termination"] == "collision_with_obstacle"
+    variant = get_variant("obstacle-on-joint-limits")
+    env = gym.make(variant.env_id, **{**variant.env_kwargs, "joint_limit_gain": 0.0})
+    obs, _ = env.reset(seed=1_000_009)
+    policy = variant.make_policy(env)
+    while True:
+        obs, _, terminated, truncated, info_strong = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            break
+    assert info_strong["termination"] == "joint_limit"
+    jl, info_jl = randomized_episode("obstacle-on-joint-limits", 1_000_009)
+    assert "termination" not in info_jl and jl["collision_count"] == 0
+    assert jl["min_clearance_mm"] > 10.0 and jl["position_rmse_mm"] < 1.0
+
+
 def test_polishing_force_converges_and_the_damping_variants_order_the_impacts() -> None:
     """Thesis 5.4-5.5 (Fig. 5.17-5.23). The normal force converges to 5 N within 0.5 N. Eq. 4.19
     cuts the impact peak more than 10x at the cost of a slower approach. Impact-triggered damping

@@ -115,6 +115,10 @@ def test_bad_options_raise_naming_the_argument() -> None:
         JS10Env(action_mode="torque")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="stiffness_range"):
         JS10Env(stiffness_range=(10.0, 1.0))
+    with pytest.raises(ConfigError, match="joint_limit_gain"):
+        JS10Env(task="ObstacleCircling", joint_limit_gain=-1.0)
+    with pytest.raises(ConfigError, match="joint_limit_margin"):
+        JS10Env(task="ObstacleCircling", joint_limit_margin=float("nan"))
     with pytest.raises(ConfigError, match="force_setpoint"):
         JS10Env(task="Polishing").task.__class__(force_setpoint=5.0)
 

@@ -17,6 +17,7 @@ from js10_env.control.osc import (
     dynamically_consistent_inverse,
     euler_rate_matrix,
     euler_zxz,
+    joint_limit_torque,
     null_space_projector,
     obstacle_potential_force,
     operational_space_terms,
@@ -259,3 +260,23 @@ def test_lean_controller_equals_the_equation_by_equation_reference(model: Analyt
             for name in ("f_star", "null_torque", "lam", "error"):
                 assert np.allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-9), name
             assert np.allclose(lean.force_integral, ref.force_integral, rtol=0, atol=1e-12)
+
+
+def test_joint_limit_potential_is_minus_a_times_its_gradient_and_pushes_off_the_limits() -> None:
+    rng = np.random.default_rng(21)
+    lower, upper = np.full(6, -2.0), np.full(6, 2.0)
+    gain, margin = 50.0, 0.4
+    mass = np.diag(rng.uniform(0.5, 2.0, 6))
+
+    def potential(q: np.ndarray) -> float:
+        d = np.minimum(q - lower, upper - q)
+        return float(0.5 * gain * np.sum(np.maximum(margin - d, 0.0) ** 2))
+
+    assert np.all(joint_limit_torque(np.zeros(6), mass, lower, upper, gain, margin) == 0.0)
+    q = np.array([1.8, -1.9, 0.0, 1.65, -1.7, 0.3])
+    torque = joint_limit_torque(q, mass, lower, upper, gain, margin)
+    grad = np.array([(potential(q + h) - potential(q - h)) / 2e-6 for h in np.eye(6) * 1e-6])
+    assert np.allclose(torque, -mass @ grad, rtol=1e-6, atol=1e-6)
+    assert torque[0] < 0 < torque[1] and torque[2] == 0.0 and torque[3] < 0 < torque[4]
+    with pytest.raises(ConfigError, match="margin"):
+        joint_limit_torque(q, mass, lower, upper, gain, 0.0)

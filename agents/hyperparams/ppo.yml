@@ -41,9 +41,18 @@ JS10/SingularApproach-v0:
   n_timesteps: 150000
   env_kwargs: {residual_base: {kp: 400.0}, residual_scale: [0.25, 0.25, 0.25, 1.0, 1.0, 1.0, 0.5]}
 
+# On the OSC with the null-space joint-limit potential (beyond the thesis: the thesis's laws end an
+# episode in ten at a joint limit or the obstacle, and the action space cannot reach the null
+# space), k_o and its gain as in baselines/thesis.py's obstacle-on-joint-limits; the policy
+# learns feed-forward offsets (+-2 mm) and the damping ratio, as on FreeMotion.
 JS10/ObstacleCircling-v0:
   <<: *ppo-defaults
-  env_kwargs: {residual_base: {kp: 2500.0}, residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]}
+  n_timesteps: 150000
+  env_kwargs:
+    obstacle_gain: 1.0e-2
+    joint_limit_gain: 200.0
+    residual_base: {kp: 2500.0}
+    residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]
 
 JS10/Polishing-v0:
   <<: *ppo-defaults

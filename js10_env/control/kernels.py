@@ -567,6 +567,7 @@ def apply_and_record(
     ctrl: np.ndarray,
     i: int,
     torques: np.ndarray,
+    demands: np.ndarray,
     position: np.ndarray,
     positions: np.ndarray,
     twist: np.ndarray,
@@ -575,12 +576,17 @@ def apply_and_record(
     orientation_errors: np.ndarray,
 ) -> None:
     """One physics step's bookkeeping in the env: the torque clipped to the actuator limits into
-    ``ctrl`` and row ``i`` of ``torques``; the operational point's position, speed |v| and
-    rotation-error norm |error[3:]| into row ``i`` of the batch arrays."""
+    ``ctrl`` and row ``i`` of ``torques``, the torque demand max_j |tau_j| / tau_max_j before the
+    clipping (>= 1: clipped), and the operational point's position, speed |v| and rotation-error
+    norm |error[3:]| into row ``i`` of the batch arrays."""
+    demand = 0.0
     for j in range(torque.shape[0]):
-        value = min(max(torque[j], -limit[j]), limit[j])
+        t = torque[j]
+        demand = max(demand, abs(t) / limit[j])
+        value = min(max(t, -limit[j]), limit[j])
         ctrl[j] = value
         torques[i, j] = value
+    demands[i] = demand
     for j in range(3):
         positions[i, j] = position[j]
     speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])

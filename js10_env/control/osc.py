@@ -190,6 +190,21 @@ def singularity_escape_torque(
     return -mass_matrix @ (grad + dissipation * qd)
 
 
+def joint_limit_torque(q: np.ndarray, mass_matrix: np.ndarray, lower: np.ndarray, upper: np.ndarray, gain: float, margin: float) -> np.ndarray:
+    """Gamma_jl = -A(q) grad V_jl with V_jl = sum 1/2 k (m - d)^2 over the joints whose distance d
+    to a limit is below the margin m: a null-space potential that keeps the redundancy's motion
+    (e.g. the obstacle avoidance of eq. 4.6) off the joint limits. Beyond the thesis (Khatib's
+    joint-limit potential, in the form of eq. 4.3); project it with N^T. Zero away from the limits."""
+    if gain < 0 or margin <= 0:
+        raise ConfigError(f"joint-limit gain must be >= 0 and margin > 0 rad, got {gain!r}, {margin!r}")
+    to_lower = q - lower
+    to_upper = upper - q
+    if gain == 0 or (to_lower.min() >= margin and to_upper.min() >= margin):
+        return np.zeros(q.shape[0])
+    grad = gain * (np.maximum(margin - to_upper, 0.0) - np.maximum(margin - to_lower, 0.0))
+    return -mass_matrix @ grad
+
+
 @dataclass(frozen=True)
 class SphereObstacle:
     """A known spherical obstacle (thesis 5.3)."""
