@@ -311,8 +311,8 @@ class SingularApproachTask(Task):
         elif math.isinf(self.settle_time):
             self.settle_time = float(batch.time[0])
         self.peak_torque = max(self.peak_torque, float(batch.peak_torque.max()))
-        # torque demand above 90 % of the limit, in tenths, capped at 3 (30 % over the limit)
-        self.step_overload = float(np.minimum(np.maximum(batch.torque_demand - 0.9, 0.0) / 0.1, 3.0).mean())
+        # torque demand above 90 % of the limit, in tenths, log-compressed (graded at any overload)
+        self.step_overload = float(np.log1p(np.maximum(batch.torque_demand - 0.9, 0.0) / 0.1).mean())
         speed = batch.speed[settled]
         self.after_settle_sq_speed += float(speed.dot(speed))
         self.after_settle_n += int(settled.sum())
