@@ -276,6 +276,7 @@ class JS10Env(gym.Env):
         self._segments = link_segments(m, self.plant.arm_geoms)
         self._segment_frames = [self.model.frame_id_of(seg.frame) for seg in self._segments]
         self._psp_kernel_args = self._psp_chain() if HAVE_NUMBA else None
+        self._lookahead = np.array([0.0, 0.1, 0.2])
         self._q_lower = np.array(self.model.model.lowerPositionLimit)
         self._q_upper = np.array(self.model.model.upperPositionLimit)
         self._renderer: mujoco.Renderer | None = None
@@ -731,9 +732,8 @@ class JS10Env(gym.Env):
         s = self.state
         task = self.task
         t = self.time
-        pos, _, _ = task.reference(t)
-        ahead1 = task.reference(t + 0.1)[0]
-        ahead2 = task.reference(t + 0.2)[0]
+        refs = task.reference_batch(t + self._lookahead)[0]  # now, 0.1 s and 0.2 s ahead
+        pos, ahead1, ahead2 = refs[0], refs[1], refs[2]
         rot = s.rotation
         err = s.position - pos
         ori = self.controller.task_error(s, MotionTarget(pos, task.rotation))[0][3:] if len(task.task_axes) == 6 else np.zeros(3)
