@@ -18,22 +18,27 @@ import numpy as np
 from js10_env.errors import ConfigError
 
 
-def thesis_action(env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0) -> np.ndarray:
+def thesis_action(
+    env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0, approach_threshold: float | None = None
+) -> np.ndarray:
     """The env action for zero offsets, stiffness ``kp`` (1/s^2) on every motion axis, damping
-    ratio ``damping_ratio``, and for Polishing the eq. 4.19 gain ``kd_approach`` and the
-    after-impact gain ``kd_contact`` (1/s) (:meth:`js10_env.env.JS10Env.action_for`). Values
-    outside the env's ranges raise ConfigError. Not for an env in residual mode."""
+    ratio ``damping_ratio``, and for Polishing the eq. 4.19 gain ``kd_approach`` with its
+    threshold ``approach_threshold`` (m) and the after-impact gain ``kd_contact`` (1/s)
+    (:meth:`js10_env.env.JS10Env.action_for`). Values outside the env's ranges raise
+    ConfigError. Not for an env in residual mode."""
     u = env.unwrapped
     if getattr(u, "residual_base", None) is not None:
         raise ConfigError("thesis_action needs an env without residual_base (its actions are residuals)")
-    return u.action_for(kp, damping_ratio, kd_approach, kd_contact)
+    return u.action_for(kp, damping_ratio, kd_approach, kd_contact, approach_threshold)
 
 
 class ThesisPolicy:
     """A fixed-gain thesis controller with Stable-Baselines3's ``predict`` signature."""
 
-    def __init__(self, env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0) -> None:
-        self.action = thesis_action(env, kp, damping_ratio, kd_approach, kd_contact)
+    def __init__(
+        self, env: gym.Env, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0, approach_threshold: float | None = None
+    ) -> None:
+        self.action = thesis_action(env, kp, damping_ratio, kd_approach, kd_contact, approach_threshold)
         self.observation_space = env.observation_space
         self.action_space = env.action_space
 
@@ -60,7 +65,7 @@ class BaselineVariant:
     description: str
     thesis_figure: str
     gains: dict[str, float] = field(default_factory=dict)
-    """kp, damping_ratio, kd_approach, kd_contact as for :func:`thesis_action`."""
+    """kp, damping_ratio, kd_approach, kd_contact, approach_threshold as for :func:`thesis_action`."""
 
     def make_policy(self, env: gym.Env) -> ThesisPolicy:
         return ThesisPolicy(env, **self.gains)
@@ -73,7 +78,10 @@ _FREE_KP = 2500.0  # FreeMotion 3-DOF 0.61 mm, 6-DOF 0.21 mm (kp 400: 3.7 / 1.3 
 _SINGULAR_KP = 400.0  # settles in every episode, fastest; kp 900 fails to settle 2 of 3
 _POLISH_KP = 2500.0  # path RMSE 0.33 mm (kp 1600: 0.50 mm), impact unchanged
 _KD_IMPACT = 100.0  # rebound peak 18 N (Kd 20: 75 N); the first peak cannot change (1.4 kN)
-_KD_APPROACH = 60.0  # eq. 4.19: impact 40 N at 2.8 s; Kd 80 gives 34 N but 3.7 s (budget 3 s)
+# eq. 4.19, Kd and its threshold eps_th swept together (5 tuning episodes): 24 N at 2.4 s; at the
+# env's default eps_th = 0.1 m the best Kd (60) gives 40 N at 2.8 s, and eps_th = 0.02 m 26 N at 1.1 s.
+_KD_APPROACH = 100.0
+_APPROACH_THRESHOLD = 0.05
 # ObstacleCircling k_o (tuning seeds, 10 episodes): with the thesis's laws no k_o avoids every
 # early end (1e-3 collides, 2e-3 ends 1 in 10 at a joint limit, 5e-3 and 1e-2 3 in 10), so the
 # env default 2e-3 stays; with the joint-limit potential (gain 200) every k_o from 2e-3 ends no
@@ -145,7 +153,7 @@ _VARIANTS = (
         {},
         "damping growing as the tool nears the workpiece (case 3, eq. 4.19)",
         "Fig. 5.19-5.23",
-        {"kp": _POLISH_KP, "kd_approach": _KD_APPROACH},
+        {"kp": _POLISH_KP, "kd_approach": _KD_APPROACH, "approach_threshold": _APPROACH_THRESHOLD},
     ),
 )
 

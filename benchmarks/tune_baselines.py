@@ -78,6 +78,11 @@ def main() -> None:
         print("Polishing eq. 4.19 Kd (kp = 1600): rule = lowest impact peak with time to contact <= 3 s")
         for kd in (20.0, 40.0, 60.0, 80.0, 100.0):
             show(f"kd_approach={kd:g}", score("JS10/Polishing-v0", {}, {"kp": 1600.0, "kd_approach": kd}, n), names)
+        print("Polishing eq. 4.19 Kd and its threshold eps_th (kp = 2500): same rule")
+        for threshold in (0.02, 0.03, 0.05, 0.1):
+            for kd in (40.0, 60.0, 80.0, 100.0):
+                gains = {"kp": 2500.0, "kd_approach": kd, "approach_threshold": threshold}
+                show(f"kd_approach={kd:g} eps_th={threshold:g} m", score("JS10/Polishing-v0", {}, gains, n), names)
         print("Polishing impact-triggered Kd (kp = 1600): rule = lowest rebound peak")
         for kd in (20.0, 60.0, 100.0):
             show(f"kd_contact={kd:g}", score("JS10/Polishing-v0", {}, {"kp": 1600.0, "kd_contact": kd}, n), names)

@@ -119,7 +119,9 @@ class JS10Env(gym.Env):
         stiffness_range: (k_min, k_max) of the log-scaled stiffness action (1/s^2).
         damping_ratio_range: (zeta_min, zeta_max) of the damping-ratio action.
         kd_max: largest approach/contact damping gain Kd (1/s) of eq. 4.18-4.19.
-        approach_threshold: eps_threshold of eq. 4.19 (m).
+        approach_threshold: eps_threshold of eq. 4.19 (m): the value of :meth:`action_for` by
+            default and of the ``fixed_gains`` mode.
+        approach_threshold_range: (min, max) of the log-scaled eps_threshold action (m, Polishing).
         max_force_offset: force set-point offset at action +-1 (N).
         osc: base OSC configuration (task axes are set by the task); an :class:`OSCConfig` or a
             dict of its fields (e.g. ``{"null_space_dissipation": 0.0}``).
@@ -160,6 +162,7 @@ class JS10Env(gym.Env):
         damping_ratio_range: tuple[float, float] = (0.3, 2.0),
         kd_max: float = 100.0,
         approach_threshold: float = 0.1,
+        approach_threshold_range: tuple[float, float] = (0.005, 0.2),
         max_force_offset: float = 4.0,
         osc: OSCConfig | dict[str, Any] | None = None,
         obstacle_avoidance: bool = True,
@@ -186,6 +189,11 @@ class JS10Env(gym.Env):
         lo_k, hi_k = stiffness_range
         if not (0 < lo_k < hi_k <= 1e5):
             raise ConfigError(f"stiffness_range must be 0 < k_min < k_max <= 1e5, got {stiffness_range!r}")
+        lo_t, hi_t = approach_threshold_range
+        if not (0 < lo_t < hi_t <= 1.0 and lo_t <= approach_threshold <= hi_t):
+            raise ConfigError(
+                f"approach_threshold_range must be 0 < min < max <= 1 m around approach_threshold {approach_threshold!r}, got {approach_threshold_range!r}"
+            )
         lo_z, hi_z = damping_ratio_range
         if not (0 <= lo_z < hi_z <= 10):
             raise ConfigError(f"damping_ratio_range must be 0 <= min < max <= 10, got {damping_ratio_range!r}")
@@ -214,6 +222,9 @@ class JS10Env(gym.Env):
         self.zeta_range = (lo_z, hi_z)
         self.kd_max = kd_max
         self.approach_threshold = approach_threshold
+        self.log_threshold = (math.log(lo_t), math.log(hi_t))
+        self.threshold_now = approach_threshold
+        """eps_threshold of eq. 4.19 held for the present policy step (m)."""
         self.max_force_offset = max_force_offset
         self.obstacle_avoidance = obstacle_avoidance and isinstance(self.task, ObstacleCirclingTask)
         self.obstacle_gain = obstacle_gain
@@ -252,7 +263,7 @@ class JS10Env(gym.Env):
 
         k = len(self.task.motion_axes)
         self.n_offsets = k
-        size = k if action_mode == "fixed_gains" else 2 * k + 1 + (3 if self.is_polishing else 0)
+        size = k if action_mode == "fixed_gains" else 2 * k + 1 + (4 if self.is_polishing else 0)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (size,), dtype=np.float32)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_SIZE,), dtype=np.float64)
         self.max_steps = int(round(self.task.duration / self.dt))
@@ -326,6 +337,7 @@ class JS10Env(gym.Env):
         self.force_offset = 0.0
         self.kd_approach = 0.0
         self.kd_contact = 0.0
+        self.threshold_now = self.approach_threshold
         self.contact_latched = False
         self.last_torque = np.zeros(6)
         self.normal_force = 0.0
@@ -414,11 +426,14 @@ class JS10Env(gym.Env):
             self.render()
         return obs, reward, terminated, truncated, info
 
-    def action_for(self, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0) -> np.ndarray:
+    def action_for(
+        self, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0, approach_threshold: float | None = None
+    ) -> np.ndarray:
         """The action (of the plain action space, before any residual) for zero offsets,
         stiffness ``kp`` (1/s^2) on every motion axis, damping ratio ``damping_ratio`` and, for
-        Polishing, the eq. 4.19 gain ``kd_approach`` and the after-impact gain ``kd_contact``
-        (1/s): the thesis controller as an action. Values outside the env's ranges raise."""
+        Polishing, the eq. 4.19 gain ``kd_approach`` with its threshold ``approach_threshold`` (m;
+        default the env's) and the after-impact gain ``kd_contact`` (1/s): the thesis controller
+        as an action. Values outside the env's ranges raise."""
         a = np.zeros(self.action_space.shape, dtype=np.float32)
         if self.action_mode == "fixed_gains":
             return a
@@ -437,6 +452,13 @@ class JS10Env(gym.Env):
                     raise ConfigError(f"{name} must be within 0..{self.kd_max:g} (the env's kd_max), got {value!r}")
             a[2 * k + 2] = 2.0 * kd_approach / self.kd_max - 1.0
             a[2 * k + 3] = 2.0 * kd_contact / self.kd_max - 1.0
+            threshold = self.approach_threshold if approach_threshold is None else approach_threshold
+            tlo, thi = self.log_threshold
+            if not (math.isfinite(threshold) and math.exp(tlo) * (1 - 1e-9) <= threshold <= math.exp(thi) * (1 + 1e-9)):
+                raise ConfigError(
+                    f"approach_threshold must be within the env's approach_threshold_range {math.exp(tlo):g}..{math.exp(thi):g} m, got {threshold!r}"
+                )
+            a[2 * k + 4] = 2.0 * (math.log(threshold) - tlo) / (thi - tlo) - 1.0
         return np.clip(a, -1.0, 1.0)
 
     # ------------------------------------------------------------------ internals
@@ -460,6 +482,8 @@ class JS10Env(gym.Env):
                 self.force_offset = float(a[2 * k + 1]) * self.max_force_offset
                 self.kd_approach = (float(a[2 * k + 2]) + 1.0) * 0.5 * self.kd_max
                 self.kd_contact = (float(a[2 * k + 3]) + 1.0) * 0.5 * self.kd_max
+                tlo, thi = self.log_threshold
+                self.threshold_now = math.exp(tlo + (float(a[2 * k + 4]) + 1.0) * 0.5 * (thi - tlo))
         if self.is_polishing:
             fz = self.task.force_setpoint + self.force_offset  # type: ignore[attr-defined]
             self.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
@@ -492,7 +516,7 @@ class JS10Env(gym.Env):
         noise = self.np_random.standard_normal((n_steps, 6)) * self._ft_noise if polishing and self._has_ft_noise else None
         if polishing:
             zero_noise, extra_buf = np.zeros(6), np.zeros(6)
-            surface_z, threshold, kd_approach = task.surface_z, self.approach_threshold, self.kd_approach  # type: ignore[attr-defined]
+            surface_z, threshold, kd_approach = task.surface_z, self.threshold_now, self.kd_approach  # type: ignore[attr-defined]
         six_axes = len(task.task_axes) == 6
         avoid = self.obstacle_avoidance and self._obstacle_near()
         jl_gain, jl_margin = self.joint_limit_gain, self.joint_limit_margin

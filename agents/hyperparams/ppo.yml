@@ -56,11 +56,11 @@ JS10/ObstacleCircling-v0:
 
 JS10/Polishing-v0:
   <<: *ppo-defaults
-  n_timesteps: 250000
+  n_timesteps: 200000
   gamma: 0.99
-  # The policy learns the approach: residuals on the force offset (half range) and the two
-  # damping gains (whole range: 1.2 lets the eq. 4.19 gain reach 0 from the baseline's 60);
-  # offsets, stiffness and zeta stay at the thesis values (scale 0).
+  # The policy learns the approach on the tuned eq. 4.19 baseline (Kd 100, eps_th 0.05 m): residuals
+  # on the force offset (half range), Kd of eq. 4.19 (down to 50), the after-impact Kd (whole
+  # range) and eps_th (0.008..0.2 m); offsets, stiffness and zeta stay at the thesis values.
   env_kwargs:
-    residual_base: {kp: 2500.0, kd_approach: 60.0}
-    residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5, 1.2, 1.0]
+    residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
+    residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5, 1.0, 1.0, 1.0]
