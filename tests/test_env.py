@@ -1,5 +1,6 @@
 """The Gymnasium environments: API conformance, determinism, reward terms, bad actions."""
 
+import math
 import os
 
 import gymnasium as gym
@@ -241,3 +242,25 @@ def test_residual_mode_starts_at_the_thesis_action() -> None:
         JS10Env(task="FreeMotion", residual_base={"kp": 400.0}, residual_scale=[0.5, 0.5])
     with pytest.raises(ConfigError, match="kp must be within"):
         JS10Env(task="FreeMotion", residual_base={"kp": 1e6})
+
+
+def test_polishing_threshold_action_maps_to_eq_4_19_eps_threshold() -> None:
+    """The eps_th action is log-scaled over approach_threshold_range; action_for inverts it, and
+    the eq. 4.19 damping acts only inside it (a short threshold approaches faster)."""
+    env = JS10Env(task="Polishing")
+    env.reset(seed=0)
+    for threshold in (0.005, 0.02, 0.05, 0.2):
+        env.step(env.action_for(2500.0, 1.0, 100.0, 0.0, threshold))
+        assert env.threshold_now == pytest.approx(threshold, rel=1e-6)
+    with pytest.raises(ConfigError, match="approach_threshold"):
+        env.action_for(2500.0, 1.0, 100.0, 0.0, 0.5)
+    with pytest.raises(ConfigError, match="approach_threshold_range"):
+        JS10Env(task="Polishing", approach_threshold_range=(0.2, 0.1))
+    times = {}
+    for threshold in (0.02, 0.1):
+        env.reset(seed=1)
+        action = env.action_for(2500.0, 1.0, 100.0, 0.0, threshold)
+        while math.isinf(env.task.first_contact):
+            env.step(action)
+        times[threshold] = env.task.first_contact
+    assert times[0.02] < 0.5 * times[0.1]
