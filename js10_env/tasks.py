@@ -549,7 +549,7 @@ class PolishingTask(Task):
             "orientation": -min(ori_err / 0.02, 10.0) * 0.05,
             "force": -min(abs(fn - abs(self.force_setpoint)) / 5.0, 4.0) * 0.25 if in_contact else 0.0,
             "impact": -min(max(peak - abs(self.force_setpoint), 0.0), 2000.0) / 5.0,
-            "approach_time": 0.0 if in_contact else -0.2,
+            "approach_time": 0.0 if in_contact else -0.1,
             "approach_progress": progress,
             "effort": -1e-3 * effort,
         }

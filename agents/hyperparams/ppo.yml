@@ -59,9 +59,11 @@ JS10/Polishing-v0:
   n_timesteps: 200000
   gamma: 0.99
   # The policy learns the approach on the tuned eq. 4.19 baseline (Kd 100, eps_th 0.05 m): residuals
-  # on the force offset (half range), Kd of eq. 4.19 (down to 50), the after-impact Kd (whole
-  # range) and eps_th (0.008..0.2 m), and feed-forward x, y offsets (+-2 mm, against the pad's
-  # friction, as on FreeMotion); rotation offsets, stiffness and zeta stay at the thesis values.
+  # on the force offset (whole range, +-4 N: easing the set-point in the last millimetres before
+  # contact is what lowers the impact, benchmarks/scripted_approach.py), Kd of eq. 4.19 (down to
+  # 50), the after-impact Kd (whole range) and eps_th (0.008..0.2 m), and feed-forward x, y offsets
+  # (+-2 mm, against the pad's friction, as on FreeMotion); rotation offsets, stiffness and zeta
+  # stay at the thesis values.
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
-    residual_scale: [0.1, 0.1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5, 1.0, 1.0, 1.0]
+    residual_scale: [0.1, 0.1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 1.0, 1.0, 1.0]
