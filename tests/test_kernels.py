@@ -159,3 +159,36 @@ def test_obstacle_psp_kernel_equals_the_numpy_psps_and_eq_4_6_torque() -> None:
         active += bool(np.any(expected))
         assert np.allclose(torque, expected, rtol=0, atol=1e-12 * (1.0 + np.abs(expected).max()))
     assert active > 20  # the potential acted in a good share of the states
+
+
+EPISODE_CODE = """
+import json
+from js10_env.env import JS10Env
+out = {}
+for task, gains in (("ObstacleCircling", (2500.0, 1.0)), ("Polishing", (2500.0, 1.0, 100.0, 0.0, 0.05))):
+    env = JS10Env(task=task)
+    env.reset(seed=5)
+    action = env.action_for(*gains)
+    while True:
+        _, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    out[task] = info["episode_metrics"]
+print(json.dumps(out))
+"""
+
+
+def test_compiled_and_numpy_paths_give_the_same_episodes() -> None:
+    """Whole ObstacleCircling and Polishing episodes (PSPs, pad friction, F/T, force control)
+    with the kernels and with JS10_NO_NUMBA=1 agree on every metric."""
+    import json
+
+    runs = []
+    for flag in ("0", "1"):
+        env = dict(os.environ, JS10_NO_NUMBA=flag)
+        result = subprocess.run([sys.executable, "-c", EPISODE_CODE], capture_output=True, text=True, env=env, check=True)
+        runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
+    fast, slow = runs
+    for task, metrics in fast.items():
+        for name, value in metrics.items():
+            assert value == pytest.approx(slow[task][name], rel=1e-6, abs=1e-9, nan_ok=True), (task, name)
