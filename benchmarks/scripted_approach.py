@@ -15,11 +15,10 @@ import argparse
 import numpy as np
 
 from baselines import get_variant
-from js10_env.env import OBS_LAYOUT, JS10Env
+from js10_env.env import JS10Env
 
 
 def run(threshold: float, ease: float, near: float, hold: int, episodes: int) -> np.ndarray:
-    gap_index = OBS_LAYOUT["task_distance_dm"][0]
     out = []
     for i in range(episodes):
         env = JS10Env(task="Polishing")
@@ -27,7 +26,7 @@ def run(threshold: float, ease: float, near: float, hold: int, episodes: int) ->
         base = env.action_for(2500.0, 1.0, 100.0, 0.0, threshold)
         contact_step, step = None, 0
         while True:
-            gap = obs[gap_index] / 10.0
+            gap = env.task.task_distance(env)
             if contact_step is None and env.contact_latched:
                 contact_step = step
             easing = (contact_step is None and gap < near) or (contact_step is not None and step - contact_step < hold)

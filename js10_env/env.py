@@ -42,6 +42,9 @@ ActionMode = Literal["variable_impedance", "fixed_gains"]
 
 OBS_SIZE = 53
 #: Observation layout: name -> (start, stop). Scales in the README.
+NEAR_GAP_SCALE = 0.01
+"""Polishing's observation 48 is tanh(gap / NEAR_GAP_SCALE): 0 at contact, 0.29 at 3 mm, 1 beyond 3 cm."""
+
 OBS_LAYOUT: dict[str, tuple[int, int]] = {
     "q_over_pi": (0, 6),
     "qd_over_3": (6, 12),
@@ -53,7 +56,7 @@ OBS_LAYOUT: dict[str, tuple[int, int]] = {
     "position_error_dm": (36, 39),
     "orientation_error_rad": (39, 42),
     "ft_force_over_10N_ft_torque_Nm": (42, 48),
-    "task_distance_dm": (48, 49),
+    "task_distance": (48, 49),
     "singularity_cos_q3_sin_q5": (49, 51),
     "force_setpoint_over_10N": (51, 52),
     "episode_phase": (52, 53),
@@ -764,6 +767,9 @@ class JS10Env(gym.Env):
         ft = self.ft_reading
         fset = (task.force_setpoint + self.force_offset) / 10.0 if self.is_polishing else 0.0  # type: ignore[attr-defined]
         dist = task.task_distance(self) if not isinstance(task, ObstacleCirclingTask) else self.last_clearance
+        # Polishing: the gap at millimetre resolution, where the approach is decided (the far gap
+        # is in the position error's z); the other tasks: the distance in dm
+        dist_feature = math.tanh(max(dist, 0.0) / NEAR_GAP_SCALE) if self.is_polishing else 10.0 * dist
         return np.concatenate(
             [
                 s.q / math.pi,
@@ -779,7 +785,7 @@ class JS10Env(gym.Env):
                 ori,
                 ft[:3] / 10.0,
                 ft[3:],
-                [10.0 * dist, math.cos(s.q[2]), math.sin(s.q[4]), fset, t / task.duration],
+                [dist_feature, math.cos(s.q[2]), math.sin(s.q[4]), fset, t / task.duration],
             ]
         )
 
