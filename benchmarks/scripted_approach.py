@@ -18,6 +18,11 @@ from baselines import get_variant
 from js10_env.env import JS10Env
 
 
+def _metrics(info: dict) -> tuple[float, float, float, float]:
+    m = info["episode_metrics"]
+    return m["impact_peak_N"], m["time_to_contact_s"], m["force_rmse_N"], m["path_rmse_mm"]
+
+
 def run(threshold: float, ease: float, near: float, hold: int, episodes: int) -> np.ndarray:
     out = []
     for i in range(episodes):
@@ -36,8 +41,7 @@ def run(threshold: float, ease: float, near: float, hold: int, episodes: int) ->
             step += 1
             if terminated or truncated:
                 break
-        m = info["episode_metrics"]
-        out.append((m["impact_peak_N"], m["time_to_contact_s"], m["force_rmse_N"], m["path_rmse_mm"]))
+        out.append(_metrics(info))
     return np.array(out)
 
 
@@ -52,8 +56,7 @@ def baseline(episodes: int) -> np.ndarray:
             obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
             if terminated or truncated:
                 break
-        m = info["episode_metrics"]
-        out.append((m["impact_peak_N"], m["time_to_contact_s"], m["force_rmse_N"], m["path_rmse_mm"]))
+        out.append(_metrics(info))
     return np.array(out)
 
 

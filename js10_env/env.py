@@ -29,6 +29,7 @@ from js10_env.control.osc import (
     MotionTarget,
     OperationalSpaceController,
     OSCConfig,
+    approach_damping_gain,
     joint_limit_torque,
     obstacle_avoidance_torque,
 )
@@ -299,7 +300,6 @@ class JS10Env(gym.Env):
         self._has_ft_noise = bool(self._ft_noise.any())
         self._offset_scale = np.array([max_position_offset if ax < 3 else max_rotation_offset for ax in self.task.motion_axes])
         self._fromto = np.zeros(6)
-        self._contact_buf = np.zeros(6)
         self.record_trace = record_trace
         self._trace: dict[str, list[Any]] = {}
         self.state = None
@@ -548,8 +548,7 @@ class JS10Env(gym.Env):
                 force = self.force_target
                 if -wrench[2] > self.impact_detect_force:
                     self.contact_latched = True
-                gap = float(state.position[2]) - surface_z
-                gain = kd_approach * (1.0 - max(gap, 0.0) / threshold) if gap < threshold else 0.0  # eq. 4.19
+                gain = approach_damping_gain(float(state.position[2]) - surface_z, kd_approach, threshold)  # eq. 4.19
                 if self.contact_latched:
                     gain += self.kd_contact  # eq. 4.18
                 if gain > 0:
@@ -740,10 +739,9 @@ class JS10Env(gym.Env):
     def _contact_check(self) -> tuple[bool, str]:
         """(arm touches the obstacle, termination reason or ""): any contact of an arm or tool
         geometry with anything but the workpiece ends the episode if ``terminate_on_collision``."""
-        d = self.plant.data
         mask = self._arm_geom_mask
         touching = False
-        for g1, g2 in d.contact.geom.tolist():
+        for g1, g2 in self.plant.contact_pairs():
             if self.is_polishing and (g1 == self.workpiece_geom or g2 == self.workpiece_geom) and (g1 == self.pad_geom or g2 == self.pad_geom):
                 continue
             if mask[g1] or mask[g2]:

@@ -91,10 +91,10 @@ class Plant:
             self._friction_geoms = (self.model.geom(surface_friction.geom).id, self.model.geom(surface_friction.pad_geom).id)
             self._pad_body = int(self.model.geom_bodyid[self._friction_geoms[1]])
             self._contact_force = np.zeros(6)
-            self._contact_frame = np.zeros(9)
             self._velocity = np.zeros(6)
             self._obj_body = int(mujoco.mjtObj.mjOBJ_BODY)
             self._friction_applied = False
+        self._pairs: list[list[int]] | None = None
         self.surface_contacts: list[tuple[int, float]] = []
         """(contact index, normal force N) of the friction pair's contacts in ``data`` now."""
         self.surface_normal_force = 0.0
@@ -111,11 +111,13 @@ class Plant:
         self.data.qpos[:] = q
         self.data.qvel[:] = 0.0 if qd is None else qd
         mujoco.mj_forward(self.model, self.data)
+        self._pairs = None
         self._scan_surface_contacts()
 
     def forward(self) -> None:
         """``mj_forward`` at the present state (e.g. after moving a mocap body), contacts rescanned."""
         mujoco.mj_forward(self.model, self.data)
+        self._pairs = None
         self._scan_surface_contacts()
 
     @property
@@ -135,10 +137,16 @@ class Plant:
         """One physics step with the present ``data.ctrl`` (and the surface friction, if any)."""
         if self.surface_friction is not None:
             self._apply_surface_friction()
-            mujoco.mj_step(self.model, self.data)
-            self._scan_surface_contacts()
-        else:
-            mujoco.mj_step(self.model, self.data)
+        mujoco.mj_step(self.model, self.data)
+        self._pairs = None
+        self._scan_surface_contacts()
+
+    def contact_pairs(self) -> list[list[int]]:
+        """[geom1, geom2] of each contact in ``data``, listed once per physics step (the friction
+        scan and the env's collision check share it)."""
+        if self._pairs is None:
+            self._pairs = self.data.contact.geom.tolist() if self.data.ncon else []
+        return self._pairs
 
     def _scan_surface_contacts(self) -> None:
         """Find the friction pair's contacts in ``data`` and their normal forces (once per step:
@@ -150,7 +158,7 @@ class Plant:
         total = 0.0
         if d.ncon:
             surface, pad = self._friction_geoms
-            for i, (g1, g2) in enumerate(d.contact.geom.tolist()):
+            for i, (g1, g2) in enumerate(self.contact_pairs()):
                 if (g1 == surface and g2 == pad) or (g1 == pad and g2 == surface):
                     mujoco.mj_contactForce(self.model, d, i, self._contact_force)
                     normal_force = float(self._contact_force[0])

@@ -99,9 +99,10 @@ def test_obstacle_potential_fields_keep_the_links_clear_and_without_them_the_arm
     assert np.all(clearance[np.isfinite(clearance)] > 0)
 
 
-def randomized_episode(name: str, seed: int) -> tuple[dict[str, float], dict]:
+def randomized_episode(name: str, seed: int, **extra: object) -> tuple[dict[str, float], dict]:
+    """One episode of a baseline variant on a randomized seed (``extra``: env kwargs on top)."""
     variant = get_variant(name)
-    env = gym.make(variant.env_id, **variant.env_kwargs)
+    env = gym.make(variant.env_id, **{**variant.env_kwargs, **extra})
     policy = variant.make_policy(env)
     obs, _ = env.reset(seed=seed)
     while True:
@@ -116,14 +117,7 @@ def test_joint_limit_potential_clears_the_episode_where_the_thesis_laws_hit_the_
     null-space joint-limit potential (beyond the thesis) the episode ends clear and on track."""
     _, info = randomized_episode("obstacle-on", 1_000_009)
     assert info["termination"] == "collision_with_obstacle"
-    variant = get_variant("obstacle-on-joint-limits")
-    env = gym.make(variant.env_id, **{**variant.env_kwargs, "joint_limit_gain": 0.0})
-    obs, _ = env.reset(seed=1_000_009)
-    policy = variant.make_policy(env)
-    while True:
-        obs, _, terminated, truncated, info_strong = env.step(policy.predict(obs)[0])
-        if terminated or truncated:
-            break
+    _, info_strong = randomized_episode("obstacle-on-joint-limits", 1_000_009, joint_limit_gain=0.0)
     assert info_strong["termination"] == "joint_limit"
     jl, info_jl = randomized_episode("obstacle-on-joint-limits", 1_000_009)
     assert "termination" not in info_jl and jl["collision_count"] == 0

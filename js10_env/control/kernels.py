@@ -152,6 +152,51 @@ def log3(r: np.ndarray) -> np.ndarray:
 
 
 @_jit
+def floored_inverse(lambda_inv: np.ndarray, floor: float) -> np.ndarray:
+    """The robust inverse of :func:`~js10_env.control.osc.task_inertia` (eq. 3.40): Lambda^-1 =
+    V diag(sigma) V^T inverted eigenvalue by eigenvalue, 1/sigma at or above ``floor`` and
+    sigma/floor^2 below it (bounded at a singularity)."""
+    k = lambda_inv.shape[0]
+    sigma, vecs = symmetric_eigen(0.5 * (lambda_inv + lambda_inv.T))
+    lam = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            acc = 0.0
+            for m in range(k):
+                s = sigma[m]
+                acc += vecs[i, m] * (1.0 / s if s >= floor else max(s, 0.0) / (floor * floor)) * vecs[j, m]
+            lam[i, j] = acc
+    return lam
+
+
+@_jit
+def task_inverse(lambda_inv: np.ndarray, floor: float) -> tuple[np.ndarray, bool]:
+    """Lambda from Lambda^-1: the exact inverse while its trace shows every eigenvalue of
+    Lambda^-1 at or above ``floor``, else :func:`floored_inverse`; ``regular`` says which."""
+    lam, ok = invert(lambda_inv)
+    trace = 0.0
+    for i in range(lam.shape[0]):
+        trace += lam[i, i]
+    if ok and 0.0 < trace < 1.0 / floor:
+        return lam, True
+    return floored_inverse(lambda_inv, floor), False
+
+
+@_jit
+def singularity_escape_gradient(q: np.ndarray, gain: float, threshold: float) -> np.ndarray:
+    """grad V_0 of eq. 4.4 with V_0 = sum 1/2 k (|S| - S_0)^2 for |S| < S_0, S = cos q3 (elbow
+    lock) and sin q5 (wrist lock); zero elsewhere and for k <= 0."""
+    grad = np.zeros(q.shape[0])
+    if gain > 0:
+        s_elbow, s_wrist = math.cos(q[2]), math.sin(q[4])
+        if abs(s_elbow) < threshold:
+            grad[2] += gain * (abs(s_elbow) - threshold) * math.copysign(1.0, s_elbow) * (-math.sin(q[2]))
+        if abs(s_wrist) < threshold:
+            grad[4] += gain * (abs(s_wrist) - threshold) * math.copysign(1.0, s_wrist) * math.cos(q[4])
+    return grad
+
+
+@_jit
 def pack_model_state(
     qd: np.ndarray, pose: np.ndarray, jac: np.ndarray, mass_upper: np.ndarray, nle: np.ndarray, gravity: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
@@ -256,31 +301,15 @@ def osc_torque(
             for m in range(n):
                 acc += jai[i, m] * jac[j, m]
             lam_inv[i, j] = acc
-    lam, ok = invert(lam_inv)
-    trace = 0.0
-    for i in range(k):
-        trace += lam[i, i]
-    floor = params[9]
     if plain:
+        lam, ok = invert(lam_inv)
+        trace = 0.0
+        for i in range(k):
+            trace += lam[i, i]
         if not ok or not math.isfinite(trace):
             return 1, np.zeros(n), drive, np.zeros(n), lam, err
-    elif not (ok and 0.0 < trace < 1.0 / floor):
-        # robust inverse: 1/sigma above the floor, sigma/floor^2 below (task_inertia)
-        sym = np.empty((k, k))
-        for i in range(k):
-            for j in range(k):
-                sym[i, j] = 0.5 * (lam_inv[i, j] + lam_inv[j, i])
-        sigma, vecs = symmetric_eigen(sym)
-        inv_sigma = np.empty(k)
-        for i in range(k):
-            s = sigma[i]
-            inv_sigma[i] = 1.0 / s if s >= floor else max(s, 0.0) / (floor * floor)
-        for i in range(k):
-            for j in range(k):
-                acc = 0.0
-                for m in range(k):
-                    acc += vecs[i, m] * inv_sigma[m] * vecs[j, m]
-                lam[i, j] = acc
+    else:
+        lam = task_inverse(lam_inv, params[9])[0]
     active = np.zeros(k)
     if use_force:
         # Omega F*_motion - k_vf Omega-bar Xdot (eq. 4.15-4.16)
@@ -335,14 +364,8 @@ def osc_torque(
     tail = np.empty(n)
     if k < n or use_null:
         # Gamma_0 = -A (grad V_0 + k_vq qdot) (eq. 4.3-4.4), plus e.g. obstacle torques (eq. 4.6)
-        grad = np.zeros(n)
-        gain, threshold, dissipation = params[6], params[7], params[8]
-        if gain > 0:
-            s_elbow, s_wrist = math.cos(q[2]), math.sin(q[4])
-            if abs(s_elbow) < threshold:
-                grad[2] += gain * (abs(s_elbow) - threshold) * math.copysign(1.0, s_elbow) * (-math.sin(q[2]))
-            if abs(s_wrist) < threshold:
-                grad[4] += gain * (abs(s_wrist) - threshold) * math.copysign(1.0, s_wrist) * math.cos(q[4])
+        grad = singularity_escape_gradient(q, params[6], params[7])
+        dissipation = params[8]
         for i in range(n):
             acc = 0.0
             for j in range(n):
@@ -539,19 +562,7 @@ def obstacle_psp_torque(
                 for m in range(n):
                     acc += jai[a, m] * jv[b, m]
                 lam_inv[a, b] = acc
-        lam, ok = invert(lam_inv)
-        trace = lam[0, 0] + lam[1, 1] + lam[2, 2]
-        if not (ok and 0.0 < trace < 1.0 / floor):
-            sym = 0.5 * (lam_inv + lam_inv.T)
-            sigma, vecs = symmetric_eigen(sym)
-            for a in range(3):
-                for b in range(3):
-                    acc = 0.0
-                    for m in range(3):
-                        sm = sigma[m]
-                        inv_s = 1.0 / sm if sm >= floor else max(sm, 0.0) / (floor * floor)
-                        acc += vecs[a, m] * inv_s * vecs[b, m]
-                    lam[a, b] = acc
+        lam = task_inverse(lam_inv, floor)[0]
         task_force = np.empty(3)
         for a in range(3):
             task_force[a] = lam[a, 0] * force[0] + lam[a, 1] * force[1] + lam[a, 2] * force[2]

@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from js10_env.control.kernels import HAVE_NUMBA, osc_torque
+from js10_env.control.kernels import HAVE_NUMBA, osc_torque, singularity_escape_gradient
 from js10_env.errors import ConfigError, InputError
 from js10_env.model import ModelState
 
@@ -180,14 +180,7 @@ def singularity_escape_torque(
     Project it with N^T before applying it."""
     if gain <= 0:
         return -dissipation * mass_matrix.dot(qd)
-    grad = np.zeros(q.shape[0])
-    if gain > 0:
-        s_elbow, s_wrist = math.cos(q[2]), math.sin(q[4])
-        if abs(s_elbow) < threshold:
-            grad[2] += gain * (abs(s_elbow) - threshold) * math.copysign(1.0, s_elbow) * (-math.sin(q[2]))
-        if abs(s_wrist) < threshold:
-            grad[4] += gain * (abs(s_wrist) - threshold) * math.copysign(1.0, s_wrist) * math.cos(q[4])
-    return -mass_matrix @ (grad + dissipation * qd)
+    return -mass_matrix @ (singularity_escape_gradient(q, gain, threshold) + dissipation * qd)
 
 
 def joint_limit_torque(q: np.ndarray, mass_matrix: np.ndarray, lower: np.ndarray, upper: np.ndarray, gain: float, margin: float) -> np.ndarray:
