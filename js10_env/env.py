@@ -25,6 +25,7 @@ import pinocchio as pin
 from js10_env.arm import ArmSpec, PlantEffects
 from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, obstacle_psp_torque
 from js10_env.control.osc import (
+    ControlOutput,
     ForceTarget,
     MotionTarget,
     OperationalSpaceController,
@@ -145,6 +146,9 @@ class JS10Env(gym.Env):
             ``clip(action_for(**residual_base) + residual_scale * action, -1, 1)`` (residual RL).
         residual_scale: scale of the residual, one value or one per action dimension (1: the
             whole action box stays reachable; small values keep a dimension near the baseline).
+        reward_weights: multipliers of reward terms by name (``{"impact": 2.5}``), applied to the
+            terms in ``info`` too (the reward stays their sum); names from the task's
+            :meth:`~js10_env.tasks.Task.reward_term_names`, ``termination`` and ``instability``.
         render_mode: ``rgb_array`` or ``human``.
     """
 
@@ -180,6 +184,7 @@ class JS10Env(gym.Env):
         record_trace: bool = False,
         residual_base: dict[str, float] | None = None,
         residual_scale: float | list[float] | tuple[float, ...] = 1.0,
+        reward_weights: dict[str, float] | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -218,6 +223,13 @@ class JS10Env(gym.Env):
         if task != "FreeMotion" and task_dof != 3:
             raise ConfigError(f"task_dof applies to FreeMotion only, got task_dof={task_dof!r} for {task}")
         self.is_polishing = isinstance(self.task, PolishingTask)
+        known_terms = (*self.task.reward_term_names(), "termination", "instability")
+        self.reward_weights = dict(reward_weights or {})
+        for name, weight in self.reward_weights.items():
+            if name not in known_terms:
+                raise ConfigError(f"reward_weights: unknown term {name!r} for {task}; known terms: {list(known_terms)}")
+            if not (isinstance(weight, (int, float)) and math.isfinite(weight)):
+                raise ConfigError(f"reward_weights[{name!r}] must be a finite number, got {weight!r}")
         self.action_mode = action_mode
         self.frame_skip = frame_skip
         self.max_position_offset = max_position_offset
@@ -303,6 +315,9 @@ class JS10Env(gym.Env):
         self.record_trace = record_trace
         self._trace: dict[str, list[Any]] = {}
         self.state = None
+        """The analytic model's :class:`ModelState` at the latest physics step; the physics loop
+        overwrites it in place (``AnalyticModel.update(out=...)``), so copy what you keep."""
+        self._control_output: ControlOutput | None = None
         self.time = 0.0
         self.physics_step_count = 0
 
@@ -415,6 +430,9 @@ class JS10Env(gym.Env):
                 terms = task.reward_terms(self, pos_mean, ori_mean, effort_mean)
                 if terminated:
                     terms["termination"] = -10.0
+        for name, weight in self.reward_weights.items():
+            if name in terms:
+                terms[name] *= weight
         self._last_obs = obs
         reward = float(sum(terms.values()))
         truncated = not terminated and self.steps >= self.max_steps
@@ -496,7 +514,7 @@ class JS10Env(gym.Env):
         applies to the environment (the thesis's F_contact)."""
         if noise is None:
             noise = self.np_random.standard_normal(6) * self._ft_noise if self._has_ft_noise else np.zeros(6)
-        self.ft_reading = self.plant.ft_wrench_world(self.ft_tare, noise)
+        self.ft_reading = self.plant.ft_wrench_world(self.ft_tare, noise, out=self.ft_reading)
         return self.ft_reading
 
     def _physics_steps(self) -> tuple[Any, bool]:
@@ -538,9 +556,9 @@ class JS10Env(gym.Env):
         trace = self.record_trace
         terminated = False
         done = 0
+        state, out = self.state, self._control_output  # overwritten in place at every physics step
         for i in range(n_steps):
-            state = model.update(d.qpos, d.qvel, check=False)
-            self.state = state
+            state = model.update(d.qpos, d.qvel, check=False, out=state)  # in place: env.state
             target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
             force = wrench = extra = null_torque = None
             if polishing:
@@ -559,7 +577,7 @@ class JS10Env(gym.Env):
             if jl_gain:
                 jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
                 null_torque = jl if null_torque is None else null_torque + jl
-            out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt)
+            out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt, out)
             if HAVE_NUMBA:
                 apply_and_record(out.torque, limit, d.ctrl, i, torques, demands, state.position, positions, state.twist, speeds, out.error, ori_err)
             else:
@@ -597,6 +615,7 @@ class JS10Env(gym.Env):
             if normal[i] > self.force_safety_limit:
                 self.terminated_reason, terminated = "force_limit", True
                 break
+        self._control_output = out
         self.time = self.physics_step_count * dt
         if done == 0:
             return None, terminated

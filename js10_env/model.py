@@ -11,14 +11,14 @@ quantities Lambda, mu, p (eq. 3.38-3.40) are computed from these in
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import TOOL_TIP_SITE, ArmSpec, write_model_file
-from js10_env.control.kernels import HAVE_NUMBA, pack_model_state
+from js10_env.control.kernels import HAVE_NUMBA, pack_model_state, pack_model_state_into
 from js10_env.errors import ConfigError, InputError, ModelFileError
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -26,7 +26,8 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 @dataclass
 class ModelState:
-    """Model quantities at one state; arrays are owned by the caller after ``update``.
+    """Model quantities at one state; arrays are owned by the caller after ``update`` (unless
+    it passes the state back as ``update(..., out=state)``, which overwrites them).
 
     Twist and Jacobian rows are (linear; angular) in the world frame, about the operational point.
     """
@@ -51,6 +52,9 @@ class ModelState:
     """b(q, qdot) (n,), centrifugal and Coriolis torques (eq. 3.24)."""
     gravity: np.ndarray
     """g(q) (n,), gravity torques (eq. 3.26)."""
+
+
+_STATE_FIELDS = tuple(f.name for f in fields(ModelState))
 
 
 class AnalyticModel:
@@ -99,13 +103,21 @@ class AnalyticModel:
             if not np.all(np.isfinite(value)):
                 raise InputError(f"{name} must be finite, got {value}")
 
-    def update(self, q: np.ndarray, qd: np.ndarray, check: bool = True) -> ModelState:
-        """All model quantities at (q, qd) for the operational frame (one pass of Pinocchio)."""
-        # copies: the caller's buffers (MjData.qpos) change on the next step
+    def update(self, q: np.ndarray, qd: np.ndarray, check: bool = True, out: ModelState | None = None) -> ModelState:
+        """All model quantities at (q, qd) for the operational frame (one pass of Pinocchio).
+
+        ``out``: a state from an earlier ``update`` of this model, overwritten with the new
+        quantities and returned (its arrays are reused where they can be) instead of a new state;
+        the env's physics loop keeps one, which saves allocating and boxing seven arrays a step.
+        """
         if check:
             q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
             self.check_state(q, qd)
-        else:  # internal callers pass float64 arrays of the right shape
+        if out is not None:
+            out.q[:] = q
+            out.qd[:] = qd
+            q, qd = out.q, out.qd
+        elif not check:  # internal callers pass float64 arrays of the right shape (MjData.qpos: copy)
             q, qd = q.copy(), qd.copy()
         model, data, fid = self.model, self.data, self.frame_id
         # One pass: kinematics (qddot = 0, so the frame acceleration is Jdot qdot), mass matrix
@@ -115,7 +127,17 @@ class AnalyticModel:
         jdot_qdot = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
         jac = pin.getFrameJacobian(model, data, fid, _LWA)
         if self.backend == "numba":
-            position, rotation, twist, mass, mass_inv, coriolis, grav, ok = pack_model_state(qd, data.oMf[fid].homogeneous, jac, data.M, data.nle, data.g)
+            pose = data.oMf[fid].homogeneous
+            if out is not None:
+                ok = pack_model_state_into(
+                    qd, pose, jac, data.M, data.nle, data.g,
+                    out.position, out.rotation, out.twist, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity,
+                )  # fmt: skip
+                out.jacobian, out.jdot_qdot = jac, jdot_qdot
+                if not ok:
+                    raise InputError(f"A(q) is singular at q = {q}")
+                return out
+            position, rotation, twist, mass, mass_inv, coriolis, grav, ok = pack_model_state(qd, pose, jac, data.M, data.nle, data.g)
             if not ok:
                 raise InputError(f"A(q) is singular at q = {q}")
             return ModelState(q, qd, position, rotation, twist, jac, jdot_qdot, mass, mass_inv, coriolis, grav)
@@ -127,7 +149,7 @@ class AnalyticModel:
         flat[self._lower_flat] = flat[self._upper_flat]
         pose = data.oMf[fid].homogeneous
         grav = data.g.copy()
-        return ModelState(
+        state = ModelState(
             q=q,
             qd=qd,
             position=pose[:3, 3],
@@ -140,6 +162,11 @@ class AnalyticModel:
             coriolis=data.nle - grav,
             gravity=grav,
         )
+        if out is None:
+            return state
+        for name in _STATE_FIELDS:
+            setattr(out, name, getattr(state, name))
+        return out
 
     def frame_pose(self, q: np.ndarray, frame: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Position (3,) and rotation (3, 3) of a frame at q (thesis eq. 3.8)."""

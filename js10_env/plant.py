@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from js10_env.arm import FT_SITE, JOINT_NAMES, TOOL_TIP_SITE, ArmSpec, PlantEffects, build_mjcf
-from js10_env.control.kernels import HAVE_NUMBA, add_sliding_friction, rotate_wrench
+from js10_env.control.kernels import HAVE_NUMBA, add_sliding_friction, rotate_wrench, rotate_wrench_into
 from js10_env.errors import ConfigError, InputError
 
 
@@ -196,10 +196,11 @@ class Plant:
                 d.xfrc_applied[body, 3:] += np.cross(point - d.xipos[body], force)
             self._friction_applied = True
 
-    def ft_wrench_world(self, tare: np.ndarray | None = None, noise: np.ndarray | None = None) -> np.ndarray:
+    def ft_wrench_world(self, tare: np.ndarray | None = None, noise: np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
         """F/T reading as the wrench the tool applies to the sensor's outside (environment plus
         the tool's own weight and inertia), in the world frame (6,), less ``tare`` and plus
-        ``noise`` if given (noise-free and untared by default).
+        ``noise`` if given (noise-free and untared by default); written into ``out`` (6,) and
+        returned if given.
 
         MuJoCo's force/torque sensors give the force the child (tool) exerts on its parent in
         the site frame, with sign such that a tool hanging at rest reads its weight along -z.
@@ -211,12 +212,19 @@ class Plant:
         tare = self._zeros6 if tare is None else tare
         noise = self._zeros6 if noise is None else noise
         if HAVE_NUMBA:
-            return rotate_wrench(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr, tare, noise)
+            if out is None:
+                return rotate_wrench(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr, tare, noise)
+            rotate_wrench_into(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr, tare, noise, out)
+            return out
         rot = self.data.site_xmat[self.ft_site].reshape(3, 3)
         sd = self.data.sensordata
         f = rot @ sd[self._force_adr : self._force_adr + 3]
         t = rot @ sd[self._torque_adr : self._torque_adr + 3]
-        return np.concatenate([f, t]) - tare + noise
+        wrench = np.concatenate([f, t]) - tare + noise
+        if out is None:
+            return wrench
+        out[:] = wrench
+        return out
 
     def update_sensors(self, forward: bool = False) -> None:
         """Compute the F/T sensor, also when it is skipped in ``mj_step``: with ``forward`` at the

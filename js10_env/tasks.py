@@ -175,6 +175,10 @@ class Task:
     def task_distance(self, env: object) -> float:
         return 0.0
 
+    def reward_term_names(self) -> tuple[str, ...]:
+        """The keys of :meth:`reward_terms` (``info["reward_<name>"]``; the env's ``reward_weights``)."""
+        return ("tracking", "effort")
+
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
         return {
             "tracking": -min(pos_err / 0.01, 10.0) * 0.1,
@@ -233,6 +237,9 @@ class FreeMotionTask(Task):
 
     def reference_batch(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.circle.at_batch(t)
+
+    def reward_term_names(self) -> tuple[str, ...]:
+        return (*super().reward_term_names(), "orientation") if self.task_dof == 6 else super().reward_term_names()
 
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
         terms = super().reward_terms(env, pos_err, ori_err, effort)
@@ -324,6 +331,9 @@ class SingularApproachTask(Task):
     def task_distance(self, env: object) -> float:
         return float(np.linalg.norm(env.state.position - self.target))  # type: ignore[attr-defined]
 
+    def reward_term_names(self) -> tuple[str, ...]:
+        return ("tracking", "settled_motion", "saturation", "effort")
+
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
         speed = float(np.linalg.norm(env.state.twist[:3]))  # type: ignore[attr-defined]
         near = pos_err < 0.02
@@ -410,6 +420,9 @@ class ObstacleCirclingTask(Task):
     def task_distance(self, env: object) -> float:
         return env.obstacle_clearance()  # type: ignore[attr-defined]
 
+    def reward_term_names(self) -> tuple[str, ...]:
+        return (*super().reward_term_names(), "clearance")
+
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
         terms = super().reward_terms(env, pos_err, ori_err, effort)
         clearance = env.last_clearance  # type: ignore[attr-defined]
@@ -440,7 +453,6 @@ class PolishingTask(Task):
     rebound_delay = 0.01
     """The rebound peak is the largest normal force 10-200 ms after first contact."""
     contact_force_threshold = 0.5
-
     def __init__(self, thesis_setting: bool = False, force_setpoint: float = -5.0, approach_height: float = 0.3) -> None:
         super().__init__(thesis_setting)
         if not (math.isfinite(force_setpoint) and -50.0 <= force_setpoint < 0.0):
@@ -534,6 +546,9 @@ class PolishingTask(Task):
 
     def task_distance(self, env: object) -> float:
         return float(env.state.position[2] - self.surface_z)  # type: ignore[attr-defined]
+
+    def reward_term_names(self) -> tuple[str, ...]:
+        return ("path", "orientation", "force", "impact", "approach_time", "approach_progress", "effort")
 
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
         in_contact = not math.isinf(self.first_contact)

@@ -264,3 +264,35 @@ def test_polishing_threshold_action_maps_to_eq_4_19_eps_threshold() -> None:
             env.step(action)
         times[threshold] = env.task.first_contact
     assert times[0.02] < 0.5 * times[0.1]
+
+
+@pytest.mark.parametrize(("env_id", "kwargs"), CASES)
+def test_reward_term_names_list_the_terms_in_info(env_id: str, kwargs: dict) -> None:
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    _, _, terminated, _, info = env.step(env.action_space.sample())
+    assert not terminated
+    assert {k.removeprefix("reward_") for k in info if k.startswith("reward_")} == set(env.unwrapped.task.reward_term_names())
+    env.close()
+
+
+def test_reward_weights_scale_the_named_terms_and_refuse_unknown_ones() -> None:
+    plain, weighted = JS10Env(task="Polishing"), JS10Env(task="Polishing", reward_weights={"impact": 2.5, "approach_time": 0.0})
+    action = plain.action_for(2500.0, 1.0, 100.0, 0.0, 0.02)
+    plain.reset(seed=3)
+    weighted.reset(seed=3)
+    saw_impact = False
+    for _ in range(80):
+        _, r1, _, _, i1 = plain.step(action)
+        _, r2, _, _, i2 = weighted.step(action)
+        assert i2["reward_impact"] == 2.5 * i1["reward_impact"]
+        assert i2["reward_approach_time"] == 0.0
+        assert i2["reward_force"] == i1["reward_force"]
+        assert r2 == pytest.approx(sum(v for k, v in i2.items() if k.startswith("reward_")), abs=1e-12)
+        saw_impact |= i1["reward_impact"] < 0.0
+    assert saw_impact  # the fast approach touches within 80 steps
+    with pytest.raises(ConfigError, match="reward_weights: unknown term 'impactt'"):
+        JS10Env(task="Polishing", reward_weights={"impactt": 1.0})
+    with pytest.raises(ConfigError, match="finite"):
+        JS10Env(task="FreeMotion", reward_weights={"tracking": math.nan})
+

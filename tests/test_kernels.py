@@ -192,3 +192,39 @@ def test_compiled_and_numpy_paths_give_the_same_episodes() -> None:
     for task, metrics in fast.items():
         for name, value in metrics.items():
             assert value == pytest.approx(slow[task][name], rel=1e-6, abs=1e-9, nan_ok=True), (task, name)
+
+
+def test_update_compute_and_ft_into_reused_outputs_match_fresh_ones(spec: ArmSpec) -> None:
+    """``AnalyticModel.update(out=)``, ``compute(out=)`` and ``ft_wrench_world(out=)`` (the env's
+    physics loop reuses its outputs) give the same values as fresh outputs, on both backends."""
+    from js10_env.control.osc import ForceTarget
+    from js10_env.plant import Plant
+
+    rng = np.random.default_rng(4)
+    for backend in ["numba", "numpy"] if kernels.HAVE_NUMBA else ["numpy"]:
+        model = AnalyticModel(spec, backend=backend)
+        ctrl = OperationalSpaceController(OSCConfig(task_axes=(0, 1, 2, 3, 4, 5)), backend=backend)
+        reused, out = model.update(np.zeros(6), np.zeros(6)), None
+        for _ in range(3):
+            q, qd = rng.uniform(-1.0, 1.0, 6), rng.uniform(-0.5, 0.5, 6)
+            fresh = model.update(q, qd)
+            same = model.update(q, qd, out=reused)
+            assert same is reused
+            for name in ("q", "qd", "position", "rotation", "twist", "jacobian", "jdot_qdot", "mass_matrix", "mass_matrix_inv", "coriolis", "gravity"):
+                np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name))
+            target = MotionTarget(fresh.position + 0.01, np.eye(3), np.zeros(6), np.zeros(6))
+            force = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, -5.0, 0.0, 0.0, 0.0]))
+            wrench = rng.normal(0.0, 1.0, 6)
+            ctrl.reset()
+            expected = ctrl.compute(fresh, target, force, wrench)
+            ctrl.reset()
+            result = ctrl.compute(reused, target, force, wrench, out=out)
+            assert out is None or result is out
+            out = result
+            for name in ("torque", "f_star", "null_torque", "lam", "error"):
+                np.testing.assert_array_equal(getattr(out, name), getattr(expected, name))
+    plant = Plant(spec)
+    plant.reset(rng.uniform(-1.0, 1.0, 6))
+    buffer, tare, noise = np.zeros(6), rng.normal(0.0, 1.0, 6), rng.normal(0.0, 1.0, 6)
+    assert plant.ft_wrench_world(tare, noise, out=buffer) is buffer
+    np.testing.assert_array_equal(buffer, plant.ft_wrench_world(tare, noise))

@@ -58,12 +58,15 @@ JS10/Polishing-v0:
   <<: *ppo-defaults
   n_timesteps: 200000
   gamma: 0.99
-  # The policy learns the approach on the tuned eq. 4.19 baseline (Kd 100, eps_th 0.05 m): residuals
-  # on the force offset (whole range, +-4 N: easing the set-point in the last millimetres before
-  # contact is what lowers the impact, benchmarks/scripted_approach.py), Kd of eq. 4.19 (down to
-  # 50), the after-impact Kd (whole range) and eps_th (0.008..0.2 m), and feed-forward x, y offsets
-  # (+-2 mm, against the pad's friction, as on FreeMotion); rotation offsets, stiffness and zeta
-  # stay at the thesis values.
+  # The policy learns the approach on the tuned eq. 4.19 baseline (Kd 100, eps_th 0.05 m, both held:
+  # their noise makes the impact peak vary by several N and drowns the force offset's effect) through
+  # the force set-point offset (whole range, +-4 N: pushing harder far from the workpiece shortens
+  # the approach, easing in the last millimetres before contact lowers the impact,
+  # benchmarks/scripted_approach.py), the after-impact Kd (whole range) and feed-forward x, y
+  # offsets (+-2 mm, against the pad's friction, as on FreeMotion); rotation offsets, stiffness and
+  # zeta stay at the thesis values. The impact term weighs 0.5 per N (2.5 x the env's default):
+  # at 0.2 per N the time term makes a harder, faster approach the better trade.
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
-    residual_scale: [0.1, 0.1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 1.0, 1.0, 1.0]
+    residual_scale: [0.1, 0.1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
+    reward_weights: {impact: 2.5}

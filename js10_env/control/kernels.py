@@ -232,6 +232,35 @@ def pack_model_state(
 
 
 @_jit
+def pack_model_state_into(
+    qd: np.ndarray,
+    pose: np.ndarray,
+    jac: np.ndarray,
+    mass_upper: np.ndarray,
+    nle: np.ndarray,
+    gravity: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    twist: np.ndarray,
+    mass: np.ndarray,
+    mass_inv: np.ndarray,
+    coriolis: np.ndarray,
+    grav: np.ndarray,
+) -> bool:
+    """:func:`pack_model_state` into the caller's arrays (returning arrays from a compiled
+    function costs ~1 us each to box; the env's physics loop reuses one state's arrays)."""
+    p, r, t, m, mi, c, g, ok = pack_model_state(qd, pose, jac, mass_upper, nle, gravity)
+    position[:] = p
+    rotation[:, :] = r
+    twist[:] = t
+    mass[:, :] = m
+    mass_inv[:, :] = mi
+    coriolis[:] = c
+    grav[:] = g
+    return ok
+
+
+@_jit
 def osc_torque(
     jac: np.ndarray,
     mass_inv: np.ndarray,
@@ -407,6 +436,55 @@ def osc_torque(
 
 
 @_jit
+def osc_torque_into(
+    jac: np.ndarray,
+    mass_inv: np.ndarray,
+    mass: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    twist: np.ndarray,
+    jdot_qdot: np.ndarray,
+    coriolis: np.ndarray,
+    gravity: np.ndarray,
+    target_position: np.ndarray,
+    target_rotation: np.ndarray,
+    target_velocity: np.ndarray,
+    target_acceleration: np.ndarray,
+    kp: np.ndarray,
+    kv: np.ndarray,
+    omega: np.ndarray,
+    omega_bar: np.ndarray,
+    wrench_desired: np.ndarray,
+    wrench_measured: np.ndarray,
+    force_integral: np.ndarray,
+    extra_f_star: np.ndarray,
+    null_torque: np.ndarray,
+    flags: np.ndarray,
+    params: np.ndarray,
+    torque_out: np.ndarray,
+    f_star_out: np.ndarray,
+    gamma0_out: np.ndarray,
+    lam_out: np.ndarray,
+    error_out: np.ndarray,
+) -> int:
+    """:func:`osc_torque` into the caller's arrays (torque (n,), f_star (k,), gamma0 (n,),
+    Lambda (k, k), error (6,)); returns the status. Saves boxing five arrays per call."""
+    status, torque, f_star, gamma0, lam, err = osc_torque(
+        jac, mass_inv, mass, q, qd, position, rotation, twist, jdot_qdot, coriolis, gravity,
+        target_position, target_rotation, target_velocity, target_acceleration, kp, kv, omega, omega_bar,
+        wrench_desired, wrench_measured, force_integral, extra_f_star, null_torque, flags, params,
+    )  # fmt: skip
+    torque_out[:] = torque
+    f_star_out[:] = f_star
+    gamma0_out[:] = gamma0
+    lam_out[:, :] = lam
+    error_out[:] = err
+    return status
+
+
+@_jit
 def add_sliding_friction(
     velocity: np.ndarray, point: np.ndarray, com: np.ndarray, normal: np.ndarray, mu: float, normal_force: float, slip_velocity: float, xfrc: np.ndarray
 ) -> None:
@@ -435,13 +513,23 @@ def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int,
     """(R f, R t) - tare + noise (6,): a force/torque sensor pair from its site frame into the
     world frame, tared, with the sensor noise added."""
     out = np.zeros(6)
+    rotate_wrench_into(site_xmat, sensordata, force_adr, torque_adr, tare, noise, out)
+    return out
+
+
+@_jit
+def rotate_wrench_into(
+    site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int, tare: np.ndarray, noise: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`rotate_wrench` into ``out`` (6,)."""
+    for i in range(6):
+        out[i] = 0.0
     for i in range(3):
         for j in range(3):
             out[i] += site_xmat[3 * i + j] * sensordata[force_adr + j]
             out[3 + i] += site_xmat[3 * i + j] * sensordata[torque_adr + j]
     for i in range(6):
         out[i] = out[i] - tare[i] + noise[i]
-    return out
 
 
 @_jit

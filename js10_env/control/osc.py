@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from js10_env.control.kernels import HAVE_NUMBA, osc_torque, singularity_escape_gradient
+from js10_env.control.kernels import HAVE_NUMBA, osc_torque_into, singularity_escape_gradient
 from js10_env.errors import ConfigError, InputError
 from js10_env.model import ModelState
 
@@ -563,6 +563,7 @@ class OperationalSpaceController:
         extra_f_star: np.ndarray | None = None,
         null_torque: np.ndarray | None = None,
         dt: float = 0.001,
+        out: ControlOutput | None = None,
     ) -> ControlOutput:
         """Joint torques for one control step (lean path; see :meth:`compute_reference`).
 
@@ -577,12 +578,20 @@ class OperationalSpaceController:
             extra_f_star: added to F* (6,), e.g. the approach damping -Kd Xdot of eq. 4.18-4.19.
             null_torque: Gamma_0 additions (n,), e.g. obstacle torques of eq. 4.6; projected by N^T.
             dt: control period (s), for the force integrator.
+            out: an output of an earlier ``compute`` of this controller, overwritten and returned
+                (its arrays reused where they can be) instead of a new one, as the env's physics
+                loop does.
         """
-        if not self._lean:
-            return self.compute_reference(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
-        if self.backend == "numba":
-            return self._compute_kernel(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
-        return self._compute_numpy(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
+        if self._lean and self.backend == "numba":
+            return self._compute_kernel(state, target, force, measured_wrench, extra_f_star, null_torque, dt, out)
+        if self._lean:
+            result = self._compute_numpy(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
+        else:
+            result = self.compute_reference(state, target, force, measured_wrench, extra_f_star, null_torque, dt)
+        if out is None:
+            return result
+        out.torque, out.f_star, out.null_torque, out.lam, out.error = result.torque, result.f_star, result.null_torque, result.lam, result.error
+        return out
 
     def _compute_kernel(
         self,
@@ -593,8 +602,10 @@ class OperationalSpaceController:
         extra_f_star: np.ndarray | None,
         null_torque: np.ndarray | None,
         dt: float,
+        out: ControlOutput | None = None,
     ) -> ControlOutput:
-        """:meth:`compute` in one call of the compiled :func:`~js10_env.control.kernels.osc_torque`."""
+        """:meth:`compute` in one call of the compiled :func:`~js10_env.control.kernels.osc_torque`,
+        written into ``out``'s arrays (a new output if None)."""
         flags, params = self._flags, self._params
         if force is not None:
             if measured_wrench is None:
@@ -609,7 +620,10 @@ class OperationalSpaceController:
             flags[0] = 0
         flags[1] = extra_f_star is not None
         flags[2] = null_torque is not None
-        status, torque, f_star, gamma0, lam, err = osc_torque(
+        k, n = self._kp_k.shape[0], state.qd.shape[0]
+        if out is None or out.lam.shape != (k, k) or out.torque.shape != (n,):
+            out = ControlOutput(np.empty(n), np.empty(k), np.empty(n), np.empty((k, k)), np.empty(6))
+        status = osc_torque_into(
             state.jacobian,
             state.mass_matrix_inv,
             state.mass_matrix,
@@ -636,10 +650,15 @@ class OperationalSpaceController:
             self._zeros6 if null_torque is None else null_torque,
             flags,
             params,
+            out.torque,
+            out.f_star,
+            out.null_torque,
+            out.lam,
+            out.error,
         )
         if status:
             raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
-        return ControlOutput(torque, f_star, gamma0, lam, err)
+        return out
 
     def _compute_numpy(
         self,
