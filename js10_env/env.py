@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import ArmSpec, PlantEffects
-from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, obstacle_psp_torque
+from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, control_step, obstacle_psp_torque
 from js10_env.control.osc import (
     ControlOutput,
     ForceTarget,
@@ -306,6 +306,15 @@ class JS10Env(gym.Env):
         self._lookahead = np.array([0.0, 0.1, 0.2])
         self._q_lower = np.array(self.model.model.lowerPositionLimit)
         self._q_upper = np.array(self.model.model.upperPositionLimit)
+        # The physics loop's compiled path (kernels.control_step) and its buffers.
+        plant, nv, k = self.plant, self.model.nv, len(self.task.task_axes)
+        self._fused_control = HAVE_NUMBA and self.controller.compiled and (not self.is_polishing or (plant.has_ft and plant.sensors_every_step))
+        self._control_output = ControlOutput(np.zeros(nv), np.zeros(k), np.zeros(nv), np.zeros((k, k)), np.zeros(6))
+        self._approach_inputs = np.zeros(6)  # surface z, Kd, eps_th, after-impact Kd, detection force, latched
+        self._extra_f_star = np.zeros(6)
+        self._no_null_torque = np.zeros(nv)
+        self._ft_xmat = plant.data.site_xmat[plant.ft_site] if plant.has_ft else np.eye(3).reshape(-1)
+        self._ft_address = np.array([plant._force_adr, plant._torque_adr] if plant.has_ft else [0, 0], dtype=np.int64)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
@@ -317,7 +326,6 @@ class JS10Env(gym.Env):
         self.state = None
         """The analytic model's :class:`ModelState` at the latest physics step; the physics loop
         overwrites it in place (``AnalyticModel.update(out=...)``), so copy what you keep."""
-        self._control_output: ControlOutput | None = None
         self.time = 0.0
         self.physics_step_count = 0
 
@@ -345,6 +353,7 @@ class JS10Env(gym.Env):
         self.physics_step_count = 0
         self.steps = 0
         self.state = self.model.update(q0, np.zeros(6), check=False)
+        self._tabulate_references()
         # The F/T is tared with the arm held at rest (static tool weight, payload error included).
         self._tare_with_static_tool()
         self.ft_reading = np.zeros(6)
@@ -409,10 +418,10 @@ class JS10Env(gym.Env):
             self.step_force_peak = float(batch.normal_force.max())
         else:
             pos_mean = ori_mean = effort_mean = self.step_force_mean = self.step_force_peak = 0.0
-        if hasattr(task, "policy_update"):
-            task.policy_update(self)  # type: ignore[attr-defined]
         if self.obstacle_geom >= 0:
             self.last_clearance = self.obstacle_clearance()
+        if hasattr(task, "policy_update"):
+            task.policy_update(self)  # type: ignore[attr-defined]
         self._read_ft()
         if self.record_trace:
             self._trace_policy_step()
@@ -509,6 +518,44 @@ class JS10Env(gym.Env):
             fz = self.task.force_setpoint + self.force_offset  # type: ignore[attr-defined]
             self.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
 
+    def _tabulate_references(self) -> None:
+        """The task's reference at every physics step of the episode and the observation's
+        look-ahead at every policy step, computed once at reset (the reference depends on the
+        episode's randomization only); the times are the ones the steps would compute."""
+        fs, dt, n = self.frame_skip, self.physics_dt, self.max_steps
+        starts = (np.arange(n + 1) * fs) * dt  # physics_step_count * dt at each policy step
+        times = starts[:n, None] + dt * np.arange(fs)
+        pos, vel, acc = self.task.reference_batch(times.reshape(-1))
+        vel6 = np.zeros((n * fs, 6))
+        vel6[:, :3] = vel
+        acc6 = np.zeros((n * fs, 6))
+        acc6[:, :3] = acc
+        self._reference_table = (times, pos.reshape(n, fs, 3), vel6.reshape(n, fs, 6), acc6.reshape(n, fs, 6))
+        self._lookahead_table = self.task.reference_batch((starts[:, None] + self._lookahead).reshape(-1))[0].reshape(n + 1, -1, 3)
+
+    def _physics_references(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Times, positions (fs, 3), velocities and accelerations (fs, 6; rotational part zero)
+        of the reference over the next ``frame_skip`` physics steps."""
+        step, rest = divmod(self.physics_step_count, self.frame_skip)
+        table = self._reference_table
+        if rest == 0 and step < len(table[0]):
+            return table[0][step], table[1][step], table[2][step], table[3][step]
+        dt, n_steps = self.physics_dt, self.frame_skip  # beyond the episode's duration
+        times = self.physics_step_count * dt + dt * np.arange(n_steps)
+        ref_pos, ref_vel, ref_acc = self.task.reference_batch(times)
+        vel6 = np.zeros((n_steps, 6))
+        vel6[:, :3] = ref_vel
+        acc6 = np.zeros((n_steps, 6))
+        acc6[:, :3] = ref_acc
+        return times, ref_pos, vel6, acc6
+
+    def _observation_references(self) -> np.ndarray:
+        """The reference position now and at the look-ahead times (3, 3)."""
+        step, rest = divmod(self.physics_step_count, self.frame_skip)
+        if rest == 0 and step < len(self._lookahead_table):
+            return self._lookahead_table[step]
+        return self.task.reference_batch(self.time + self._lookahead)[0]
+
     def _read_ft(self, noise: np.ndarray | None = None) -> np.ndarray:
         """The wrist F/T reading: tared, with the plant's sensor noise, as the wrench the tool
         applies to the environment (the thesis's F_contact)."""
@@ -524,19 +571,14 @@ class JS10Env(gym.Env):
         plant, task, model, ctrl = self.plant, self.task, self.model, self.controller
         d = plant.data
         dt, n_steps = self.physics_dt, self.frame_skip
-        t0 = self.physics_step_count * dt
-        times = t0 + dt * np.arange(n_steps)
-        ref_pos, ref_vel, ref_acc = task.reference_batch(times)
+        times, ref_pos, vel6, acc6 = self._physics_references()
         target_pos = ref_pos + self.offsets[:3]
-        vel6 = np.zeros((n_steps, 6))
-        vel6[:, :3] = ref_vel
-        acc6 = np.zeros((n_steps, 6))
-        acc6[:, :3] = ref_acc
         target = MotionTarget(target_pos[0], self.target_rotation, vel6[0], acc6[0])
         polishing = self.is_polishing
         noise = self.np_random.standard_normal((n_steps, 6)) * self._ft_noise if polishing and self._has_ft_noise else None
+        zero_noise = np.zeros(6)
         if polishing:
-            zero_noise, extra_buf = np.zeros(6), np.zeros(6)
+            extra_buf = np.zeros(6)
             surface_z, threshold, kd_approach = task.surface_z, self.threshold_now, self.kd_approach  # type: ignore[attr-defined]
         six_axes = len(task.task_axes) == 6
         avoid = self.obstacle_avoidance and self._obstacle_near()
@@ -557,39 +599,68 @@ class JS10Env(gym.Env):
         terminated = False
         done = 0
         state, out = self.state, self._control_output  # overwritten in place at every physics step
+        fused = self._fused_control
+        if fused:  # the F/T reading, eq. 4.18-4.19, the OSC and the bookkeeping in one compiled call
+            kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, flags, params = ctrl.kernel_inputs(self.force_target if polishing else None, dt)
+            approach, extra_buf, no_null = self._approach_inputs, self._extra_f_star, self._no_null_torque
+            if polishing:
+                approach[:] = (surface_z, kd_approach, threshold, self.kd_contact, self.impact_detect_force, float(self.contact_latched))
+            ft_xmat, sensordata, ft_address, ft_tare, wrench = self._ft_xmat, d.sensordata, self._ft_address, self.ft_tare, self.ft_reading
+            target_rotation = self.target_rotation
         for i in range(n_steps):
             state = model.update(d.qpos, d.qvel, check=False, out=state)  # in place: env.state
-            target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
-            force = wrench = extra = null_torque = None
-            if polishing:
-                wrench = self._read_ft(zero_noise if noise is None else noise[i])
-                force = self.force_target
-                if -wrench[2] > self.impact_detect_force:
-                    self.contact_latched = True
-                gain = approach_damping_gain(float(state.position[2]) - surface_z, kd_approach, threshold)  # eq. 4.19
-                if self.contact_latched:
-                    gain += self.kd_contact  # eq. 4.18
-                if gain > 0:
-                    extra = extra_buf  # read by compute right away
-                    extra[2] = -gain * state.twist[2]
-            if avoid:
-                null_torque = self._obstacle_torque(state)
-            if jl_gain:
-                jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
-                null_torque = jl if null_torque is None else null_torque + jl
-            out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt, out)
-            if HAVE_NUMBA:
-                apply_and_record(out.torque, limit, d.ctrl, i, torques, demands, state.position, positions, state.twist, speeds, out.error, ori_err)
+            if fused:
+                null_torque = None
+                if avoid:
+                    null_torque = self._obstacle_torque(state)
+                if jl_gain:
+                    jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                    null_torque = jl if null_torque is None else null_torque + jl
+                flags[2] = null_torque is not None
+                status = control_step(
+                    state.jacobian, state.mass_matrix_inv, state.mass_matrix, state.q, state.qd, state.position, state.rotation,
+                    state.twist, state.jdot_qdot, state.coriolis, state.gravity, target_pos[i], target_rotation, vel6[i], acc6[i],
+                    kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, no_null if null_torque is None else null_torque, flags, params,
+                    ft_xmat, sensordata, ft_address, ft_tare, zero_noise if noise is None else noise[i], wrench,
+                    approach, extra_buf, out.torque, out.f_star, out.null_torque, out.lam, out.error,
+                    limit, d.ctrl, i, torques, demands, positions, speeds, ori_err,
+                )  # fmt: skip
+                if status:
+                    raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
+                if polishing:
+                    self.contact_latched = approach[5] != 0.0
             else:
-                demands[i] = float(np.max(np.abs(out.torque) / limit))
-                np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
-                torques[i] = d.ctrl
-                positions[i] = state.position
-                twist = state.twist
-                speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
-                if six_axes:
-                    e = out.error
-                    ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+                target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
+                force = wrench = extra = null_torque = None
+                if polishing:
+                    wrench = self._read_ft(zero_noise if noise is None else noise[i])
+                    force = self.force_target
+                    if -wrench[2] > self.impact_detect_force:
+                        self.contact_latched = True
+                    gain = approach_damping_gain(float(state.position[2]) - surface_z, kd_approach, threshold)  # eq. 4.19
+                    if self.contact_latched:
+                        gain += self.kd_contact  # eq. 4.18
+                    if gain > 0:
+                        extra = extra_buf  # read by compute right away
+                        extra[2] = -gain * state.twist[2]
+                if avoid:
+                    null_torque = self._obstacle_torque(state)
+                if jl_gain:
+                    jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                    null_torque = jl if null_torque is None else null_torque + jl
+                out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt, out)
+                if HAVE_NUMBA:
+                    apply_and_record(out.torque, limit, d.ctrl, i, torques, demands, state.position, positions, state.twist, speeds, out.error, ori_err)
+                else:
+                    demands[i] = float(np.max(np.abs(out.torque) / limit))
+                    np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
+                    torques[i] = d.ctrl
+                    positions[i] = state.position
+                    twist = state.twist
+                    speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+                    if six_axes:
+                        e = out.error
+                        ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
             if trace:
                 self._trace_physics_step(times[i], state, ref_pos[i], out)
             plant.advance()
@@ -775,8 +846,7 @@ class JS10Env(gym.Env):
     def _observation(self) -> np.ndarray:
         s = self.state
         task = self.task
-        t = self.time
-        refs = task.reference_batch(t + self._lookahead)[0]  # now, 0.1 s and 0.2 s ahead
+        refs = self._observation_references()  # now, 0.1 s and 0.2 s ahead
         pos, ahead1, ahead2 = refs[0], refs[1], refs[2]
         rot = s.rotation
         err = s.position - pos
@@ -802,7 +872,7 @@ class JS10Env(gym.Env):
                 ori,
                 ft[:3] / 10.0,
                 ft[3:],
-                [dist_feature, math.cos(s.q[2]), math.sin(s.q[4]), fset, t / task.duration],
+                [dist_feature, math.cos(s.q[2]), math.sin(s.q[4]), fset, self.time / task.duration],
             ]
         )
 

@@ -415,7 +415,7 @@ class ObstacleCirclingTask(Task):
         self._in_collision = bool(touching[-1])
 
     def policy_update(self, env: object) -> None:
-        self.min_clearance = min(self.min_clearance, env.obstacle_clearance())  # type: ignore[attr-defined]
+        self.min_clearance = min(self.min_clearance, env.last_clearance)  # type: ignore[attr-defined]
 
     def task_distance(self, env: object) -> float:
         return env.obstacle_clearance()  # type: ignore[attr-defined]

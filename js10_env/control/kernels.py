@@ -690,3 +690,88 @@ def apply_and_record(
         positions[i, j] = position[j]
     speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
     orientation_errors[i] = math.sqrt(error[3] * error[3] + error[4] * error[4] + error[5] * error[5])
+
+
+@_jit
+def approach_damping(distance: float, kd: float, threshold: float) -> float:
+    """Eq. 4.19 (linear profile): Kd (1 - eps/eps_th) inside the threshold, 0 outside; as
+    :func:`~js10_env.control.osc.approach_damping_gain`, which checks its arguments."""
+    if distance >= threshold:
+        return 0.0
+    return kd * (1.0 - max(distance, 0.0) / threshold)
+
+
+@_jit
+def control_step(
+    jac: np.ndarray,
+    mass_inv: np.ndarray,
+    mass: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    twist: np.ndarray,
+    jdot_qdot: np.ndarray,
+    coriolis: np.ndarray,
+    gravity: np.ndarray,
+    target_position: np.ndarray,
+    target_rotation: np.ndarray,
+    target_velocity: np.ndarray,
+    target_acceleration: np.ndarray,
+    kp: np.ndarray,
+    kv: np.ndarray,
+    omega: np.ndarray,
+    omega_bar: np.ndarray,
+    wrench_desired: np.ndarray,
+    force_integral: np.ndarray,
+    null_torque: np.ndarray,
+    flags: np.ndarray,
+    params: np.ndarray,
+    ft_xmat: np.ndarray,
+    sensordata: np.ndarray,
+    ft_address: np.ndarray,
+    ft_tare: np.ndarray,
+    ft_noise: np.ndarray,
+    wrench: np.ndarray,
+    approach: np.ndarray,
+    extra: np.ndarray,
+    torque_out: np.ndarray,
+    f_star_out: np.ndarray,
+    gamma0_out: np.ndarray,
+    lam_out: np.ndarray,
+    error_out: np.ndarray,
+    torque_limit: np.ndarray,
+    ctrl: np.ndarray,
+    row: int,
+    torques: np.ndarray,
+    demands: np.ndarray,
+    positions: np.ndarray,
+    speeds: np.ndarray,
+    orientation_errors: np.ndarray,
+) -> int:
+    """One physics step of the env's controller in one call (what the env's loop otherwise does
+    in four): with a force target (``flags[0]``), the F/T reading (:func:`rotate_wrench_into`
+    into ``wrench``), the impact latch and the damping of eq. 4.18-4.19 as the extra F*
+    (``approach`` = [surface height, Kd, eps_th, after-impact Kd, impact detection force,
+    latched 0/1], the latch updated in place); then :func:`osc_torque_into` and
+    :func:`apply_and_record`. Returns the OSC's status."""
+    if flags[0] != 0:
+        rotate_wrench_into(ft_xmat, sensordata, ft_address[0], ft_address[1], ft_tare, ft_noise, wrench)
+        if -wrench[2] > approach[4]:
+            approach[5] = 1.0
+        gain = approach_damping(position[2] - approach[0], approach[1], approach[2])  # eq. 4.19
+        if approach[5] != 0.0:
+            gain += approach[3]  # eq. 4.18
+        if gain > 0:
+            extra[2] = -gain * twist[2]
+            flags[1] = 1
+        else:
+            flags[1] = 0
+    status = osc_torque_into(
+        jac, mass_inv, mass, q, qd, position, rotation, twist, jdot_qdot, coriolis, gravity,
+        target_position, target_rotation, target_velocity, target_acceleration, kp, kv, omega, omega_bar,
+        wrench_desired, wrench, force_integral, extra, null_torque, flags, params,
+        torque_out, f_star_out, gamma0_out, lam_out, error_out,
+    )  # fmt: skip
+    apply_and_record(torque_out, torque_limit, ctrl, row, torques, demands, position, positions, twist, speeds, error_out, orientation_errors)
+    return status

@@ -510,6 +510,33 @@ class OperationalSpaceController:
         jdqd[3:] = e_r @ state.jdot_qdot[3:]  # the Edot term is neglected (thesis uses mu-hat = 0)
         return err, jac, jdqd
 
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`compute` runs the compiled kernel (and :meth:`kernel_inputs` applies)."""
+        return self._lean and self.backend == "numba"
+
+    def kernel_inputs(
+        self, force: ForceTarget | None, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(kp, kv, Omega, Omega-bar, F_d, force integral, flags, params): the controller's inputs
+        of :func:`~js10_env.control.kernels.osc_torque` for ``force`` (None: motion only), for a
+        caller that fuses the law into its own compiled step (the env's physics loop,
+        :func:`~js10_env.control.kernels.control_step`). Valid until the next :meth:`set_gains`;
+        flags[1] (extra F*) and flags[2] (null-space torque) are the caller's to set per call."""
+        if not self.compiled:
+            raise ConfigError("kernel_inputs needs the compiled lean law (backend 'numba', axes (0, 1, 2) or all six, axis-angle error)")
+        flags, params = self._flags, self._params
+        if force is not None:
+            omega, omega_bar = self._selection(force)
+            wrench_d = self._last_wrench
+            flags[0] = 1
+            params[5] = dt
+        else:
+            omega = omega_bar = self._eye_k
+            wrench_d = self._zeros6
+            flags[0] = 0
+        return self._kp_k, self._kv_k, omega, omega_bar, wrench_d, self.force_integral, flags, params
+
     def _selection(self, force: ForceTarget) -> tuple[np.ndarray, np.ndarray]:
         """Omega, Omega-bar restricted to the task axes, cached per task frame and axes (and
         for the same ForceTarget object, without rebuilding the key every step)."""
