@@ -59,14 +59,20 @@ JS10/Polishing-v0:
   n_timesteps: 200000
   gamma: 0.99
   # The policy learns the approach on the tuned eq. 4.19 baseline (Kd 100, eps_th 0.05 m, both held:
-  # their noise makes the impact peak vary by several N and drowns the force offset's effect) through
-  # the force set-point offset (whole range, +-4 N: pushing harder far from the workpiece shortens
-  # the approach, easing in the last millimetres before contact lowers the impact,
-  # benchmarks/scripted_approach.py), the after-impact Kd (whole range) and feed-forward x, y
-  # offsets (+-2 mm, against the pad's friction, as on FreeMotion); rotation offsets, stiffness and
-  # zeta stay at the thesis values. The impact term weighs 0.5 per N (2.5 x the env's default):
-  # at 0.2 per N the time term makes a harder, faster approach the better trade.
+  # their noise makes the impact peak vary by several N and drowns the force offset's effect)
+  # through the force set-point offset (whole range, +-4 N: pushing harder far from the workpiece
+  # shortens the approach, easing in the last millimetres before contact lowers the impact,
+  # benchmarks/scripted_approach.py) and the after-impact Kd (whole range); offsets, stiffness and
+  # zeta stay at the thesis values (x, y offsets under exploration noise cost path RMSE).
+  # gSDE (state-dependent exploration, noise resampled every 8 steps): the push-then-ease shape is
+  # a function of the gap, which per-step Gaussian noise (averaged over the ~13 steps of the
+  # final millimetres) never tried; log_std_init -3.5 gives an initial action std of ~0.16.
+  # The impact term weighs 0.5 per N (2.5 x the env's default): at 0.2 per N the time term makes a
+  # harder, faster approach the better trade.
+  use_sde: true
+  sde_sample_freq: 8
+  policy_kwargs: "dict(log_std_init=-3.5, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
-    residual_scale: [0.1, 0.1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
+    residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
     reward_weights: {impact: 2.5}
