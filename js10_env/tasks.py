@@ -559,11 +559,15 @@ class PolishingTask(Task):
         # the optimal policy; its sum over an approach is 10 x the start gap whatever the speed.
         progress = 10.0 * (self._last_gap - gap)
         self._last_gap = gap
+        # The impact term, as the impact metric, covers the approach and the impact window after
+        # first contact; after it the force term alone regulates (an impact term there would
+        # charge every force peak above the set-point and teach the policy to press too lightly).
+        impact_phase = not in_contact or env.time - env.dt < self.first_contact + self.impact_window  # type: ignore[attr-defined]
         return {
             "path": -min(pos_err / 0.01, 10.0) * 0.1 if env.time >= self.path.t0 else 0.0,  # type: ignore[attr-defined]
             "orientation": -min(ori_err / 0.02, 10.0) * 0.05,
             "force": -min(abs(fn - abs(self.force_setpoint)) / 5.0, 4.0) * 0.25 if in_contact else 0.0,
-            "impact": -min(max(peak - abs(self.force_setpoint), 0.0), 2000.0) / 5.0,
+            "impact": -min(max(peak - abs(self.force_setpoint), 0.0), 2000.0) / 5.0 if impact_phase else 0.0,
             "approach_time": 0.0 if in_contact else -0.1,
             "approach_progress": progress,
             "effort": -1e-3 * effort,

@@ -296,3 +296,22 @@ def test_reward_weights_scale_the_named_terms_and_refuse_unknown_ones() -> None:
     with pytest.raises(ConfigError, match="finite"):
         JS10Env(task="FreeMotion", reward_weights={"tracking": math.nan})
 
+
+
+def test_polishing_impact_term_covers_the_approach_and_the_impact_window_only() -> None:
+    """As the impact metric (the largest force within 200 ms of first contact), the impact
+    term is charged before contact and in the impact window, and is zero in the held contact."""
+    env = JS10Env(task="Polishing")
+    env.reset(seed=2)
+    action = env.action_for(2500.0, 1.0, 100.0, 0.0, 0.02)
+    task = env.task
+    charged_late = []
+    while True:
+        _, _, terminated, truncated, info = env.step(action)
+        if not math.isinf(task.first_contact) and env.time - env.dt >= task.first_contact + task.impact_window:
+            charged_late.append(info["reward_impact"])
+        if terminated or truncated:
+            break
+    assert info["episode_metrics"]["impact_peak_N"] > 10.0  # an impact was charged in the window
+    assert len(charged_late) > 100 and all(v == 0.0 for v in charged_late)
+    assert info["episode_metrics"]["peak_force_N"] >= info["episode_metrics"]["impact_peak_N"]

@@ -228,3 +228,51 @@ def test_update_compute_and_ft_into_reused_outputs_match_fresh_ones(spec: ArmSpe
     buffer, tare, noise = np.zeros(6), rng.normal(0.0, 1.0, 6), rng.normal(0.0, 1.0, 6)
     assert plant.ft_wrench_world(tare, noise, out=buffer) is buffer
     np.testing.assert_array_equal(buffer, plant.ft_wrench_world(tare, noise))
+
+
+@pytest.mark.skipif(not kernels.HAVE_NUMBA, reason="the fused step is the compiled path")
+@pytest.mark.parametrize(
+    ("task", "kwargs", "gains"),
+    [
+        ("Polishing", {}, (2500.0, 1.0, 100.0, 20.0, 0.03)),
+        ("ObstacleCircling", {"obstacle_gain": 1e-2, "joint_limit_gain": 200.0}, (2500.0, 1.0)),
+        ("FreeMotion", {"task_dof": 6}, (2500.0, 1.0)),
+    ],
+)
+def test_fused_control_step_equals_the_step_by_step_path_to_the_bit(task: str, kwargs: dict, gains: tuple) -> None:
+    """kernels.control_step (F/T, impact latch, eq. 4.18-4.19, OSC, bookkeeping in one call)
+    gives the same episode as the env's call-by-call path: observations, rewards, metrics."""
+    from js10_env.env import JS10Env
+
+    episodes = []
+    for fused in (True, False):
+        env = JS10Env(task=task, **kwargs)
+        assert env._fused_control
+        env._fused_control = fused
+        obs, _ = env.reset(seed=9)
+        action = env.action_for(*gains)
+        observations, rewards = [obs], []
+        while True:
+            obs, reward, terminated, truncated, info = env.step(action)
+            observations.append(obs)
+            rewards.append(reward)
+            if terminated or truncated:
+                break
+        episodes.append((np.array(observations), rewards, info["episode_metrics"]))
+    (o1, r1, m1), (o2, r2, m2) = episodes
+    np.testing.assert_array_equal(o1, o2)
+    assert r1 == r2
+    assert m1 == pytest.approx(m2, rel=0, abs=0, nan_ok=True)
+    if task == "Polishing":
+        assert m1["impact_peak_N"] > 5.0  # the episode made contact (the latch and eq. 4.18 acted)
+
+
+def test_kernel_inputs_need_the_compiled_law() -> None:
+    ctrl = OperationalSpaceController(OSCConfig(task_axes=(0, 1, 2)), backend="numpy")
+    assert not ctrl.compiled
+    with pytest.raises(ConfigError, match="kernel_inputs"):
+        ctrl.kernel_inputs(None, 0.001)
+    if kernels.HAVE_NUMBA:
+        fast = OperationalSpaceController(OSCConfig(task_axes=(0, 1, 2)), backend="numba")
+        kp, kv, omega, omega_bar, wrench_d, integral, flags, params = fast.kernel_inputs(None, 0.001)
+        assert flags[0] == 0 and omega.shape == (3, 3) and kp.shape == (3,)
