@@ -1,11 +1,13 @@
 """A scripted Polishing approach that beats the tuned eq. 4.19 baseline on impact and time together:
 eq. 4.19 with Kd 100 and a short threshold (``--threshold``, default 0.02 m) for a fast approach,
+or the baseline's threshold with the force set-point pushed ``--push`` N harder until ``--near``;
 and a force set-point eased by ``--ease`` N (default 2) from ``--near`` m above the workpiece until
 ``--hold`` policy steps after the detected impact; the rest is the thesis action (k_p 2500). It
 shows that such a policy exists in the env's action space (the learned agents are scored against
 the same baseline, ``baseline:polishing-eq4.19``: Kd 100, eps_th 0.05 m).
 
-Run: python benchmarks/scripted_approach.py [--episodes 5] [--threshold 0.02] [--ease 2] [--near 0.003] [--hold 5]
+Run: python benchmarks/scripted_approach.py [--episodes 5] [--threshold 0.02] [--push 0] [--ease 2] [--near 0.003] [--hold 5]
+(``--threshold 0.05 --push 4``: the baseline's eq. 4.19 with the push-then-ease force offset alone.)
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ def _metrics(info: dict) -> tuple[float, float, float, float]:
     return m["impact_peak_N"], m["time_to_contact_s"], m["force_rmse_N"], m["path_rmse_mm"]
 
 
-def run(threshold: float, ease: float, near: float, hold: int, episodes: int) -> np.ndarray:
+def run(threshold: float, ease: float, near: float, hold: int, episodes: int, push: float = 0.0) -> np.ndarray:
     out = []
     for i in range(episodes):
         env = JS10Env(task="Polishing")
@@ -35,8 +37,9 @@ def run(threshold: float, ease: float, near: float, hold: int, episodes: int) ->
             if contact_step is None and env.contact_latched:
                 contact_step = step
             easing = (contact_step is None and gap < near) or (contact_step is not None and step - contact_step < hold)
+            offset = ease if easing else (-push if contact_step is None else 0.0)  # + eases, - pushes harder
             action = base.copy()
-            action[2 * env.n_offsets + 1] = (ease if easing else 0.0) / env.max_force_offset
+            action[2 * env.n_offsets + 1] = offset / env.max_force_offset
             obs, _, terminated, truncated, info = env.step(action)
             step += 1
             if terminated or truncated:
@@ -64,13 +67,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--threshold", type=float, default=0.02)
+    parser.add_argument("--push", type=float, default=0.0)
     parser.add_argument("--ease", type=float, default=2.0)
     parser.add_argument("--near", type=float, default=0.003)
     parser.add_argument("--hold", type=int, default=5)
     args = parser.parse_args()
     rows = (
         ("baseline eq. 4.19 (Kd 100, eps_th 0.05 m)", baseline(args.episodes)),
-        (f"scripted: eps_th {args.threshold:g} m, ease {args.ease:g} N", run(args.threshold, args.ease, args.near, args.hold, args.episodes)),
+        (
+            f"scripted: eps_th {args.threshold:g} m, push {args.push:g} N, ease {args.ease:g} N",
+            run(args.threshold, args.ease, args.near, args.hold, args.episodes, args.push),
+        ),
     )
     for label, r in rows:
         print(

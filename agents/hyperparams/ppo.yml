@@ -68,11 +68,12 @@ JS10/Polishing-v0:
   # a function of the gap, which per-step Gaussian noise (averaged over the ~13 steps of the
   # final millimetres) never tried; log_std_init -3.5 gives an initial action std of ~0.16.
   # The impact term weighs 0.5 per N (2.5 x the env's default): at 0.2 per N the time term makes a
-  # harder, faster approach the better trade.
+  # harder, faster approach the better trade; the force term 4 x (0.2 per N of error in contact):
+  # at 1 x the policies touched at 5-6 N and held the contact force 0.8-0.9 N RMS off the set-point.
   use_sde: true
   sde_sample_freq: 8
   policy_kwargs: "dict(log_std_init=-3.5, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
     residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
-    reward_weights: {impact: 2.5}
+    reward_weights: {impact: 2.5, force: 4.0}
