@@ -69,11 +69,14 @@ JS10/Polishing-v0:
   # final millimetres) never tried; log_std_init -3.5 gives an initial action std of ~0.16.
   # The impact term weighs 0.5 per N (2.5 x the env's default): at 0.2 per N the time term makes a
   # harder, faster approach the better trade; the force term 4 x (0.2 per N of error in contact):
-  # at 1 x the policies touched at 5-6 N and held the contact force 0.8-0.9 N RMS off the set-point.
+  # at 1 x the policies touched at 5-6 N and held the contact force 0.8-0.9 N RMS off the set-point;
+  # the approach-time term 2 x (-0.2 per step before contact): at 1 x, hovering just above the
+  # workpiece for the whole episode (-28 per episode) paid about as well as touching and holding
+  # the force (-26 to -33), and two seeds in three collapsed to it.
   use_sde: true
   sde_sample_freq: 8
   policy_kwargs: "dict(log_std_init=-3.5, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
     residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
-    reward_weights: {impact: 2.5, force: 4.0}
+    reward_weights: {impact: 2.5, force: 4.0, approach_time: 2.0}
