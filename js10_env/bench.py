@@ -250,6 +250,11 @@ def verdict_markdown(records: Sequence[EvalResult]) -> str:
                     cells.append(f"{metric}: n/a")
                     ok = False
                     continue
+                defined = int(lm.get("n", r.episodes))
+                if defined < r.episodes:  # e.g. no contact in some episodes: the criterion is not met
+                    cells.append(f"{metric}: defined in {defined} of {r.episodes} episodes NO")
+                    ok = False
+                    continue
                 met = _criterion_met(rule, lm, bm)
                 ok &= met
                 cells.append(f"{metric} ({rule.replace('_', ' ')}): {lm['mean']:.4g} vs {bm['mean']:.4g} {'yes' if met else 'NO'}")

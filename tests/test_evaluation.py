@@ -342,6 +342,11 @@ def test_seed_pooling_and_the_beat_verdict() -> None:
     slow = [rec(f"agents/policies/Polishing/ppo_seed{s}.zip", [20, 21, 22], [3.0, 3.1, 2.9], [0.4, 0.41, 0.39], [0.3, 0.3, 0.3]) for s in range(3)]
     text = verdict_markdown(pool_seeds([base, *slow]))
     assert "does not beat it" in text and "time_to_contact_s (no later): 3 vs 2.5 NO" in text
+    # a seed that never touches (impact and time undefined) fails, whatever the other seeds do
+    nan = float("nan")
+    hover = rec("agents/policies/Polishing/ppo_seed2.zip", [nan, nan, nan], [nan, nan, nan], [nan, nan, nan], [nan, nan, nan])
+    text = verdict_markdown(pool_seeds([base, *good[:2], hover]))
+    assert "does not beat it" in text and "impact_peak_N: defined in 6 of 9 episodes NO" in text
 
 
 @pytest.mark.parametrize("command", ["eval", "bench", "plot", "train"])
