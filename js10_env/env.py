@@ -607,8 +607,9 @@ class JS10Env(gym.Env):
                 approach[:] = (surface_z, kd_approach, threshold, self.kd_contact, self.impact_detect_force, float(self.contact_latched))
             ft_xmat, sensordata, ft_address, ft_tare, wrench = self._ft_xmat, d.sensordata, self._ft_address, self.ft_tare, self.ft_reading
             target_rotation = self.target_rotation
+        qpos, qvel, ctrl_in, update, advance = d.qpos, d.qvel, d.ctrl, model.update, plant.advance  # live views of MjData
         for i in range(n_steps):
-            state = model.update(d.qpos, d.qvel, check=False, out=state)  # in place: env.state
+            state = update(qpos, qvel, check=False, out=state)  # in place: env.state
             if fused:
                 null_torque = None
                 if avoid:
@@ -623,12 +624,10 @@ class JS10Env(gym.Env):
                     kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, no_null if null_torque is None else null_torque, flags, params,
                     ft_xmat, sensordata, ft_address, ft_tare, zero_noise if noise is None else noise[i], wrench,
                     approach, extra_buf, out.torque, out.f_star, out.null_torque, out.lam, out.error,
-                    limit, d.ctrl, i, torques, demands, positions, speeds, ori_err,
+                    limit, ctrl_in, i, torques, demands, positions, speeds, ori_err,
                 )  # fmt: skip
                 if status:
                     raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
-                if polishing:
-                    self.contact_latched = approach[5] != 0.0
             else:
                 target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
                 force = wrench = extra = null_torque = None
@@ -663,10 +662,10 @@ class JS10Env(gym.Env):
                         ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
             if trace:
                 self._trace_physics_step(times[i], state, ref_pos[i], out)
-            plant.advance()
+            advance()
             self.physics_step_count += 1
             done = i + 1
-            qv = float(d.qvel.dot(d.qvel))
+            qv = float(qvel.dot(qvel))
             # NaN or > 50 rad/s, or MuJoCo reset the data after a bad acceleration
             if not (qv < 2500.0) or warnings[bad_qacc] != bad_count:
                 self.terminated_reason = "unstable_simulation"
@@ -675,7 +674,8 @@ class JS10Env(gym.Env):
                 break
             if polishing:
                 normal[i] = self.normal_force = plant.surface_normal_force  # the pad-workpiece contacts, scanned in advance()
-            if d.ncon:
+            ncon = d.ncon
+            if ncon and ncon > len(plant.surface_contacts):  # contacts besides the pad on the workpiece
                 touch[i], reason = self._contact_check()
                 if reason:
                     self.terminated_reason, terminated = reason, True
@@ -687,6 +687,8 @@ class JS10Env(gym.Env):
                 self.terminated_reason, terminated = "force_limit", True
                 break
         self._control_output = out
+        if fused and polishing:
+            self.contact_latched = approach[5] != 0.0
         self.time = self.physics_step_count * dt
         if done == 0:
             return None, terminated

@@ -113,12 +113,12 @@ class AnalyticModel:
         if check:
             q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
             self.check_state(q, qd)
-        if out is not None:
+        if out is None and not check:  # internal callers pass float64 arrays of the right shape (MjData.qpos: copy)
+            q, qd = q.copy(), qd.copy()
+        elif out is not None and self.backend != "numba":
             out.q[:] = q
             out.qd[:] = qd
             q, qd = out.q, out.qd
-        elif not check:  # internal callers pass float64 arrays of the right shape (MjData.qpos: copy)
-            q, qd = q.copy(), qd.copy()
         model, data, fid = self.model, self.data, self.frame_id
         # One pass: kinematics (qddot = 0, so the frame acceleration is Jdot qdot), mass matrix
         # (upper triangle), nonlinear effects, joint Jacobians and gravity.
@@ -130,12 +130,12 @@ class AnalyticModel:
             pose = data.oMf[fid].homogeneous
             if out is not None:
                 ok = pack_model_state_into(
-                    qd, pose, jac, data.M, data.nle, data.g,
-                    out.position, out.rotation, out.twist, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity,
-                )  # fmt: skip
+                    q, qd, pose, jac, data.M, data.nle, data.g,
+                    out.position, out.rotation, out.twist, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity, out.q, out.qd,
+                )  # fmt: skip  (q, qd copied into out: the caller's arrays may be MjData's live views)
                 out.jacobian, out.jdot_qdot = jac, jdot_qdot
                 if not ok:
-                    raise InputError(f"A(q) is singular at q = {q}")
+                    raise InputError(f"A(q) is singular at q = {out.q}")
                 return out
             position, rotation, twist, mass, mass_inv, coriolis, grav, ok = pack_model_state(qd, pose, jac, data.M, data.nle, data.g)
             if not ok:

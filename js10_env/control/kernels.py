@@ -233,6 +233,7 @@ def pack_model_state(
 
 @_jit
 def pack_model_state_into(
+    q: np.ndarray,
     qd: np.ndarray,
     pose: np.ndarray,
     jac: np.ndarray,
@@ -246,10 +247,15 @@ def pack_model_state_into(
     mass_inv: np.ndarray,
     coriolis: np.ndarray,
     grav: np.ndarray,
+    q_out: np.ndarray,
+    qd_out: np.ndarray,
 ) -> bool:
-    """:func:`pack_model_state` into the caller's arrays (returning arrays from a compiled
-    function costs ~1 us each to box; the env's physics loop reuses one state's arrays)."""
+    """:func:`pack_model_state` into the caller's arrays, q and qd copied too (returning arrays
+    from a compiled function costs ~1 us each to box; the env's physics loop reuses one state's
+    arrays)."""
     p, r, t, m, mi, c, g, ok = pack_model_state(qd, pose, jac, mass_upper, nle, gravity)
+    q_out[:] = q
+    qd_out[:] = qd
     position[:] = p
     rotation[:, :] = r
     twist[:] = t
