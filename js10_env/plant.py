@@ -94,6 +94,8 @@ class Plant:
             self._velocity = np.zeros(6)
             self._obj_body = int(mujoco.mjtObj.mjOBJ_BODY)
             self._friction_applied = False
+            self._pad_xfrc = self.data.xfrc_applied[self._pad_body]  # live views of MjData rows
+            self._pad_xipos = self.data.xipos[self._pad_body]
         self._pairs: list[list[int]] | None = None
         self.surface_contacts: list[tuple[int, float]] = []
         """(contact index, normal force N) of the friction pair's contacts in ``data`` now."""
@@ -170,30 +172,34 @@ class Plant:
     def _apply_surface_friction(self) -> None:
         """Set the pad body's xfrc_applied to the regularized Coulomb friction of its contacts."""
         m, d = self.model, self.data
-        body = self._pad_body
+        xfrc = self._pad_xfrc
         if self._friction_applied:
-            d.xfrc_applied[body] = 0.0
+            xfrc[:] = 0.0
             self._friction_applied = False
         if not self.surface_contacts:
             return
         sf = self.surface_friction
+        contact = d.contact
+        points, frames = contact.pos, contact.frame
+        com = self._pad_xipos
+        have_velocity = False
         for i, normal_force in self.surface_contacts:
             if normal_force <= 0.0:
                 continue
-            con = d.contact[i]
-            # Velocity of the pad's material point at the contact (world frame, linear part).
-            mujoco.mj_objectVelocity(m, d, self._obj_body, body, self._velocity, 0)  # at the body's COM
+            if not have_velocity:  # velocity (omega, v) of the pad body at its COM, world frame
+                mujoco.mj_objectVelocity(m, d, self._obj_body, self._pad_body, self._velocity, 0)
+                have_velocity = True
             if HAVE_NUMBA:
-                add_sliding_friction(self._velocity, con.pos, d.xipos[body], con.frame[:3], sf.mu, normal_force, sf.slip_velocity, d.xfrc_applied[body])
+                add_sliding_friction(self._velocity, points[i], com, frames[i, :3], sf.mu, normal_force, sf.slip_velocity, xfrc)
             else:
-                point, normal = con.pos.copy(), con.frame[:3].copy()
+                point, normal = points[i].copy(), frames[i, :3].copy()
                 omega, v_com = self._velocity[:3], self._velocity[3:]
-                v_point = v_com + np.cross(omega, point - d.xipos[body])
+                v_point = v_com + np.cross(omega, point - com)
                 v_t = v_point - normal * float(normal.dot(v_point))
                 speed = math.sqrt(float(v_t.dot(v_t)) + sf.slip_velocity**2)
                 force = -sf.mu * normal_force * v_t / speed
-                d.xfrc_applied[body, :3] += force
-                d.xfrc_applied[body, 3:] += np.cross(point - d.xipos[body], force)
+                xfrc[:3] += force
+                xfrc[3:] += np.cross(point - com, force)
             self._friction_applied = True
 
     def ft_wrench_world(self, tare: np.ndarray | None = None, noise: np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
