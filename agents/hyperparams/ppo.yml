@@ -75,10 +75,11 @@ JS10/Polishing-v0:
   # the force (-26 to -33), and two seeds in three collapsed to it.
   use_sde: true
   sde_sample_freq: 8
-  # Weak: one seed in three collapsed to the eased bound of the force offset (the clipped residual
-  # then gives no gradient) and stopped touching the workpiece; target_kl 0.03 against it slowed
-  # learning to the baseline's point (22 N at 2.4 s at 110k) and was dropped.
-  policy_kwargs: "dict(log_std_init=-3.5, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
+  # squash_output (tanh on the gSDE action): without it one seed in three collapsed to the eased
+  # bound of the force offset, where the env's clip of the residual gives no gradient, and stopped
+  # touching the workpiece; target_kl 0.03 against it slowed learning to the baseline's point
+  # (22 N at 2.4 s at 110k) and was dropped.
+  policy_kwargs: "dict(log_std_init=-3.5, ortho_init=True, squash_output=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
     residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
