@@ -312,6 +312,7 @@ class JS10Env(gym.Env):
         self._control_output = ControlOutput(np.zeros(nv), np.zeros(k), np.zeros(nv), np.zeros((k, k)), np.zeros(6))
         self._approach_inputs = np.zeros(6)  # surface z, Kd, eps_th, after-impact Kd, detection force, latched
         self._extra_f_star = np.zeros(6)
+        self._zero_noise = np.zeros(6)
         self._no_null_torque = np.zeros(nv)
         self._ft_xmat = plant.data.site_xmat[plant.ft_site] if plant.has_ft else np.eye(3).reshape(-1)
         self._ft_address = np.array([plant._force_adr, plant._torque_adr] if plant.has_ft else [0, 0], dtype=np.int64)
@@ -525,12 +526,8 @@ class JS10Env(gym.Env):
         fs, dt, n = self.frame_skip, self.physics_dt, self.max_steps
         starts = (np.arange(n + 1) * fs) * dt  # physics_step_count * dt at each policy step
         times = starts[:n, None] + dt * np.arange(fs)
-        pos, vel, acc = self.task.reference_batch(times.reshape(-1))
-        vel6 = np.zeros((n * fs, 6))
-        vel6[:, :3] = vel
-        acc6 = np.zeros((n * fs, 6))
-        acc6[:, :3] = acc
-        self._reference_table = (times, pos.reshape(n, fs, 3), vel6.reshape(n, fs, 6), acc6.reshape(n, fs, 6))
+        rows = self._reference_rows(times.reshape(-1))
+        self._reference_table = (times, *(r.reshape(n, fs, -1) for r in rows[1:]))
         self._lookahead_table = self.task.reference_batch((starts[:, None] + self._lookahead).reshape(-1))[0].reshape(n + 1, -1, 3)
 
     def _physics_references(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -540,14 +537,17 @@ class JS10Env(gym.Env):
         table = self._reference_table
         if rest == 0 and step < len(table[0]):
             return table[0][step], table[1][step], table[2][step], table[3][step]
-        dt, n_steps = self.physics_dt, self.frame_skip  # beyond the episode's duration
-        times = self.physics_step_count * dt + dt * np.arange(n_steps)
-        ref_pos, ref_vel, ref_acc = self.task.reference_batch(times)
-        vel6 = np.zeros((n_steps, 6))
-        vel6[:, :3] = ref_vel
-        acc6 = np.zeros((n_steps, 6))
-        acc6[:, :3] = ref_acc
-        return times, ref_pos, vel6, acc6
+        dt = self.physics_dt  # beyond the episode's duration
+        return self._reference_rows(self.physics_step_count * dt + dt * np.arange(self.frame_skip))
+
+    def _reference_rows(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """times, positions (m, 3) and 6-wide velocities and accelerations (rotational part zero)."""
+        pos, vel, acc = self.task.reference_batch(times)
+        vel6 = np.zeros((len(times), 6))
+        vel6[:, :3] = vel
+        acc6 = np.zeros((len(times), 6))
+        acc6[:, :3] = acc
+        return times, pos, vel6, acc6
 
     def _observation_references(self) -> np.ndarray:
         """The reference position now and at the look-ahead times (3, 3)."""
@@ -573,12 +573,12 @@ class JS10Env(gym.Env):
         dt, n_steps = self.physics_dt, self.frame_skip
         times, ref_pos, vel6, acc6 = self._physics_references()
         target_pos = ref_pos + self.offsets[:3]
-        target = MotionTarget(target_pos[0], self.target_rotation, vel6[0], acc6[0])
+        fused = self._fused_control
+        target = None if fused else MotionTarget(target_pos[0], self.target_rotation, vel6[0], acc6[0])
         polishing = self.is_polishing
         noise = self.np_random.standard_normal((n_steps, 6)) * self._ft_noise if polishing and self._has_ft_noise else None
-        zero_noise = np.zeros(6)
+        zero_noise, extra_buf = self._zero_noise, self._extra_f_star  # extra F*: only its z entry is ever set
         if polishing:
-            extra_buf = np.zeros(6)
             surface_z, threshold, kd_approach = task.surface_z, self.threshold_now, self.kd_approach  # type: ignore[attr-defined]
         six_axes = len(task.task_axes) == 6
         avoid = self.obstacle_avoidance and self._obstacle_near()
@@ -599,10 +599,9 @@ class JS10Env(gym.Env):
         terminated = False
         done = 0
         state, out = self.state, self._control_output  # overwritten in place at every physics step
-        fused = self._fused_control
         if fused:  # the F/T reading, eq. 4.18-4.19, the OSC and the bookkeeping in one compiled call
             kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, flags, params = ctrl.kernel_inputs(self.force_target if polishing else None, dt)
-            approach, extra_buf, no_null = self._approach_inputs, self._extra_f_star, self._no_null_torque
+            approach, no_null = self._approach_inputs, self._no_null_torque
             if polishing:
                 approach[:] = (surface_z, kd_approach, threshold, self.kd_contact, self.impact_detect_force, float(self.contact_latched))
             ft_xmat, sensordata, ft_address, ft_tare, wrench = self._ft_xmat, d.sensordata, self._ft_address, self.ft_tare, self.ft_reading

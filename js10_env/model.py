@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import TOOL_TIP_SITE, ArmSpec, write_model_file
-from js10_env.control.kernels import HAVE_NUMBA, pack_model_state, pack_model_state_into
+from js10_env.control.kernels import HAVE_NUMBA, pack_model_state
 from js10_env.errors import ConfigError, InputError, ModelFileError
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -113,34 +113,32 @@ class AnalyticModel:
         if check:
             q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
             self.check_state(q, qd)
-        if out is None and not check:  # internal callers pass float64 arrays of the right shape (MjData.qpos: copy)
-            q, qd = q.copy(), qd.copy()
-        elif out is not None and self.backend != "numba":
-            out.q[:] = q
-            out.qd[:] = qd
-            q, qd = out.q, out.qd
         model, data, fid = self.model, self.data, self.frame_id
+        if self.backend != "numba":  # the state keeps q and qd: copy the caller's (MjData.qpos is live)
+            if out is not None:
+                out.q[:] = q
+                out.qd[:] = qd
+                q, qd = out.q, out.qd
+            elif not check:
+                q, qd = q.copy(), qd.copy()
         # One pass: kinematics (qddot = 0, so the frame acceleration is Jdot qdot), mass matrix
         # (upper triangle), nonlinear effects, joint Jacobians and gravity.
         pin.computeAllTerms(model, data, q, qd)
         pin.updateFramePlacement(model, data, fid)
         jdot_qdot = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
         jac = pin.getFrameJacobian(model, data, fid, _LWA)
-        if self.backend == "numba":
-            pose = data.oMf[fid].homogeneous
-            if out is not None:
-                ok = pack_model_state_into(
-                    q, qd, pose, jac, data.M, data.nle, data.g,
-                    out.position, out.rotation, out.twist, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity, out.q, out.qd,
-                )  # fmt: skip  (q, qd copied into out: the caller's arrays may be MjData's live views)
-                out.jacobian, out.jdot_qdot = jac, jdot_qdot
-                if not ok:
-                    raise InputError(f"A(q) is singular at q = {out.q}")
-                return out
-            position, rotation, twist, mass, mass_inv, coriolis, grav, ok = pack_model_state(qd, pose, jac, data.M, data.nle, data.g)
+        if self.backend == "numba":  # the kernel copies q and qd into the state
+            if out is None:
+                n = self.nv
+                out = ModelState(*(np.empty(shape) for shape in (n, n, 3, (3, 3), 6)), jac, jdot_qdot, *(np.empty(shape) for shape in ((n, n), (n, n), n, n)))
+            ok = pack_model_state(
+                q, qd, data.oMf[fid].homogeneous, jac, data.M, data.nle, data.g,
+                out.position, out.rotation, out.twist, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity, out.q, out.qd,
+            )  # fmt: skip
+            out.jacobian, out.jdot_qdot = jac, jdot_qdot
             if not ok:
-                raise InputError(f"A(q) is singular at q = {q}")
-            return ModelState(q, qd, position, rotation, twist, jac, jdot_qdot, mass, mass_inv, coriolis, grav)
+                raise InputError(f"A(q) is singular at q = {out.q}")
+            return out
         mass = data.M.copy()
         flat = mass.reshape(-1)
         flat[self._lower_flat] = flat[self._upper_flat]  # crba fills only the upper triangle

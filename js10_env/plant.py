@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from js10_env.arm import FT_SITE, JOINT_NAMES, TOOL_TIP_SITE, ArmSpec, PlantEffects, build_mjcf
-from js10_env.control.kernels import HAVE_NUMBA, add_sliding_friction, rotate_wrench, rotate_wrench_into
+from js10_env.control.kernels import HAVE_NUMBA, add_sliding_friction, rotate_wrench
 from js10_env.errors import ConfigError, InputError
 
 
@@ -218,9 +218,8 @@ class Plant:
         tare = self._zeros6 if tare is None else tare
         noise = self._zeros6 if noise is None else noise
         if HAVE_NUMBA:
-            if out is None:
-                return rotate_wrench(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr, tare, noise)
-            rotate_wrench_into(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr, tare, noise, out)
+            out = np.empty(6) if out is None else out
+            rotate_wrench(self.data.site_xmat[self.ft_site], self.data.sensordata, self._force_adr, self._torque_adr, tare, noise, out)
             return out
         rot = self.data.site_xmat[self.ft_site].reshape(3, 3)
         sd = self.data.sensordata

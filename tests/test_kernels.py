@@ -131,7 +131,8 @@ def test_sliding_friction_and_wrench_rotation_kernels_match_numpy() -> None:
         rot = pin.exp3(rng.standard_normal(3))
         data = rng.standard_normal(8)
         tare, noise = rng.standard_normal(6), rng.standard_normal(6)
-        out = kernels.rotate_wrench(rot.reshape(-1), data, 1, 5, tare, noise)
+        out = np.empty(6)
+        kernels.rotate_wrench(rot.reshape(-1), data, 1, 5, tare, noise, out)
         assert np.allclose(out, np.concatenate((rot @ data[1:4], rot @ data[5:8])) - tare + noise, rtol=1e-14, atol=1e-14)
 
 

@@ -198,41 +198,6 @@ def singularity_escape_gradient(q: np.ndarray, gain: float, threshold: float) ->
 
 @_jit
 def pack_model_state(
-    qd: np.ndarray, pose: np.ndarray, jac: np.ndarray, mass_upper: np.ndarray, nle: np.ndarray, gravity: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
-    """Position, rotation, twist J qdot, A(q) (symmetrized from its upper triangle), A^-1,
-    b = nle - g and g from Pinocchio's outputs; ``ok`` False if A is singular."""
-    n = qd.shape[0]
-    position = np.empty(3)
-    rotation = np.empty((3, 3))
-    for i in range(3):
-        position[i] = pose[i, 3]
-        for j in range(3):
-            rotation[i, j] = pose[i, j]
-    twist = np.zeros(6)
-    for i in range(6):
-        acc = 0.0
-        for j in range(n):
-            acc += jac[i, j] * qd[j]
-        twist[i] = acc
-    mass = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            mass[i, j] = mass_upper[i, j] if j >= i else mass_upper[j, i]
-    mass_inv, ok = invert(mass)
-    for i in range(n):  # exactly symmetric, as the numpy path's mirrored upper triangle
-        for j in range(i + 1, n):
-            mass_inv[j, i] = mass_inv[i, j]
-    coriolis = np.empty(n)
-    grav = np.empty(n)
-    for i in range(n):
-        grav[i] = gravity[i]
-        coriolis[i] = nle[i] - gravity[i]
-    return position, rotation, twist, mass, mass_inv, coriolis, grav, ok
-
-
-@_jit
-def pack_model_state_into(
     q: np.ndarray,
     qd: np.ndarray,
     pose: np.ndarray,
@@ -250,20 +215,54 @@ def pack_model_state_into(
     q_out: np.ndarray,
     qd_out: np.ndarray,
 ) -> bool:
-    """:func:`pack_model_state` into the caller's arrays, q and qd copied too (returning arrays
-    from a compiled function costs ~1 us each to box; the env's physics loop reuses one state's
-    arrays)."""
-    p, r, t, m, mi, c, g, ok = pack_model_state(qd, pose, jac, mass_upper, nle, gravity)
-    q_out[:] = q
-    qd_out[:] = qd
-    position[:] = p
-    rotation[:, :] = r
-    twist[:] = t
-    mass[:, :] = m
-    mass_inv[:, :] = mi
-    coriolis[:] = c
-    grav[:] = g
+    """Pinocchio's outputs into the caller's arrays (a :class:`~js10_env.model.ModelState`'s):
+    position, rotation, twist J qdot, A(q) (symmetrized from its upper triangle), A^-1,
+    b = nle - g, g, and copies of q and qd; False if A is singular. Writing into the caller's
+    arrays saves boxing returned ones (~1 us each): the env's physics loop reuses one state."""
+    n = qd.shape[0]
+    for i in range(n):
+        q_out[i] = q[i]
+        qd_out[i] = qd[i]
+    for i in range(3):
+        position[i] = pose[i, 3]
+        for j in range(3):
+            rotation[i, j] = pose[i, j]
+    for i in range(6):
+        acc = 0.0
+        for j in range(n):
+            acc += jac[i, j] * qd[j]
+        twist[i] = acc
+    for i in range(n):
+        for j in range(n):
+            mass[i, j] = mass_upper[i, j] if j >= i else mass_upper[j, i]
+    inverse, ok = invert(mass)
+    for i in range(n):  # exactly symmetric, as the numpy path's mirrored upper triangle
+        for j in range(n):
+            mass_inv[i, j] = inverse[i, j] if j >= i else inverse[j, i]
+    for i in range(n):
+        grav[i] = gravity[i]
+        coriolis[i] = nle[i] - gravity[i]
     return ok
+
+
+@_jit
+def _write_outputs(
+    torque: np.ndarray,
+    f_star: np.ndarray,
+    gamma0: np.ndarray,
+    lam: np.ndarray,
+    error: np.ndarray,
+    torque_out: np.ndarray,
+    f_star_out: np.ndarray,
+    gamma0_out: np.ndarray,
+    lam_out: np.ndarray,
+    error_out: np.ndarray,
+) -> None:
+    torque_out[:] = torque
+    f_star_out[:] = f_star
+    gamma0_out[:] = gamma0
+    lam_out[:, :] = lam
+    error_out[:] = error
 
 
 @_jit
@@ -294,14 +293,21 @@ def osc_torque(
     null_torque: np.ndarray,
     flags: np.ndarray,
     params: np.ndarray,
-) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """One step of the lean OSC law for k = len(kp) leading task axes (3: position, 6: all).
+    torque_out: np.ndarray,
+    f_star_out: np.ndarray,
+    gamma0_out: np.ndarray,
+    lam_out: np.ndarray,
+    error_out: np.ndarray,
+) -> int:
+    """One step of the lean OSC law for k = len(kp) leading task axes (3: position, 6: all),
+    written into the caller's arrays: torque (n,), f_star (k,), gamma0 (n,), Lambda (k, k),
+    error (6,) (writing saves boxing five returned arrays per call).
 
     ``flags``: [force, extra, null, compensate_coriolis, compensate_null_space_bias, plain].
     ``params``: [force_kv, force_kp, force_ki, force_integral_limit, contact_threshold, dt,
     singularity_gain, singularity_threshold, null_space_dissipation, inverse_floor].
-    ``force_integral`` (6,) is updated in place (eq. 4.16's integrator). Returns (status, torque,
-    f_star, gamma0, Lambda, error (6,)); status 1: Lambda^-1 singular with the plain inverse.
+    ``force_integral`` (6,) is updated in place (eq. 4.16's integrator). Returns the status,
+    1 when Lambda^-1 is singular with the plain inverse (torque and gamma0 then zero).
     """
     n = qd.shape[0]
     k = kp.shape[0]
@@ -342,7 +348,8 @@ def osc_torque(
         for i in range(k):
             trace += lam[i, i]
         if not ok or not math.isfinite(trace):
-            return 1, np.zeros(n), drive, np.zeros(n), lam, err
+            _write_outputs(np.zeros(n), drive, np.zeros(n), lam, err, torque_out, f_star_out, gamma0_out, lam_out, error_out)
+            return 1
     else:
         lam = task_inverse(lam_inv, params[9])[0]
     active = np.zeros(k)
@@ -438,56 +445,8 @@ def osc_torque(
         for j in range(k):
             acc += jac[j, i] * task_force[j]
         torque[i] = acc + tail[i]
-    return 0, torque, f_star, gamma0, lam, err
-
-
-@_jit
-def osc_torque_into(
-    jac: np.ndarray,
-    mass_inv: np.ndarray,
-    mass: np.ndarray,
-    q: np.ndarray,
-    qd: np.ndarray,
-    position: np.ndarray,
-    rotation: np.ndarray,
-    twist: np.ndarray,
-    jdot_qdot: np.ndarray,
-    coriolis: np.ndarray,
-    gravity: np.ndarray,
-    target_position: np.ndarray,
-    target_rotation: np.ndarray,
-    target_velocity: np.ndarray,
-    target_acceleration: np.ndarray,
-    kp: np.ndarray,
-    kv: np.ndarray,
-    omega: np.ndarray,
-    omega_bar: np.ndarray,
-    wrench_desired: np.ndarray,
-    wrench_measured: np.ndarray,
-    force_integral: np.ndarray,
-    extra_f_star: np.ndarray,
-    null_torque: np.ndarray,
-    flags: np.ndarray,
-    params: np.ndarray,
-    torque_out: np.ndarray,
-    f_star_out: np.ndarray,
-    gamma0_out: np.ndarray,
-    lam_out: np.ndarray,
-    error_out: np.ndarray,
-) -> int:
-    """:func:`osc_torque` into the caller's arrays (torque (n,), f_star (k,), gamma0 (n,),
-    Lambda (k, k), error (6,)); returns the status. Saves boxing five arrays per call."""
-    status, torque, f_star, gamma0, lam, err = osc_torque(
-        jac, mass_inv, mass, q, qd, position, rotation, twist, jdot_qdot, coriolis, gravity,
-        target_position, target_rotation, target_velocity, target_acceleration, kp, kv, omega, omega_bar,
-        wrench_desired, wrench_measured, force_integral, extra_f_star, null_torque, flags, params,
-    )  # fmt: skip
-    torque_out[:] = torque
-    f_star_out[:] = f_star
-    gamma0_out[:] = gamma0
-    lam_out[:, :] = lam
-    error_out[:] = err
-    return status
+    _write_outputs(torque, f_star, gamma0, lam, err, torque_out, f_star_out, gamma0_out, lam_out, error_out)
+    return 0
 
 
 @_jit
@@ -515,19 +474,11 @@ def add_sliding_friction(
 
 
 @_jit
-def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int, tare: np.ndarray, noise: np.ndarray) -> np.ndarray:
-    """(R f, R t) - tare + noise (6,): a force/torque sensor pair from its site frame into the
-    world frame, tared, with the sensor noise added."""
-    out = np.zeros(6)
-    rotate_wrench_into(site_xmat, sensordata, force_adr, torque_adr, tare, noise, out)
-    return out
-
-
-@_jit
-def rotate_wrench_into(
+def rotate_wrench(
     site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int, tare: np.ndarray, noise: np.ndarray, out: np.ndarray
 ) -> None:
-    """:func:`rotate_wrench` into ``out`` (6,)."""
+    """(R f, R t) - tare + noise into ``out`` (6,): a force/torque sensor pair from its site frame
+    into the world frame, tared, with the sensor noise added."""
     for i in range(6):
         out[i] = 0.0
     for i in range(3):
@@ -756,13 +707,13 @@ def control_step(
     orientation_errors: np.ndarray,
 ) -> int:
     """One physics step of the env's controller in one call (what the env's loop otherwise does
-    in four): with a force target (``flags[0]``), the F/T reading (:func:`rotate_wrench_into`
-    into ``wrench``), the impact latch and the damping of eq. 4.18-4.19 as the extra F*
+    in four): with a force target (``flags[0]``), the F/T reading (:func:`rotate_wrench` into
+    ``wrench``), the impact latch and the damping of eq. 4.18-4.19 as the extra F*
     (``approach`` = [surface height, Kd, eps_th, after-impact Kd, impact detection force,
-    latched 0/1], the latch updated in place); then :func:`osc_torque_into` and
+    latched 0/1], the latch updated in place); then :func:`osc_torque` and
     :func:`apply_and_record`. Returns the OSC's status."""
     if flags[0] != 0:
-        rotate_wrench_into(ft_xmat, sensordata, ft_address[0], ft_address[1], ft_tare, ft_noise, wrench)
+        rotate_wrench(ft_xmat, sensordata, ft_address[0], ft_address[1], ft_tare, ft_noise, wrench)
         if -wrench[2] > approach[4]:
             approach[5] = 1.0
         gain = approach_damping(position[2] - approach[0], approach[1], approach[2])  # eq. 4.19
@@ -773,7 +724,7 @@ def control_step(
             flags[1] = 1
         else:
             flags[1] = 0
-    status = osc_torque_into(
+    status = osc_torque(
         jac, mass_inv, mass, q, qd, position, rotation, twist, jdot_qdot, coriolis, gravity,
         target_position, target_rotation, target_velocity, target_acceleration, kp, kv, omega, omega_bar,
         wrench_desired, wrench, force_integral, extra, null_torque, flags, params,

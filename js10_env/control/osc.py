@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from js10_env.control.kernels import HAVE_NUMBA, osc_torque_into, singularity_escape_gradient
+from js10_env.control.kernels import HAVE_NUMBA, approach_damping, osc_torque, singularity_escape_gradient
 from js10_env.errors import ConfigError, InputError
 from js10_env.model import ModelState
 
@@ -152,10 +152,12 @@ def approach_damping_gain(distance: float, kd: float, threshold: float, profile:
     """
     if threshold <= 0:
         raise ConfigError(f"threshold must be > 0 m, got {threshold!r}")
+    if profile != "quadratic":
+        return approach_damping(distance, kd, threshold)  # the env's compiled step uses the same
     if distance >= threshold:
         return 0.0
     ratio = 1.0 - max(distance, 0.0) / threshold
-    return kd * (ratio * ratio if profile == "quadratic" else ratio)
+    return kd * (ratio * ratio)
 
 
 # --------------------------------------------------------------------------- null-space torques
@@ -633,56 +635,23 @@ class OperationalSpaceController:
     ) -> ControlOutput:
         """:meth:`compute` in one call of the compiled :func:`~js10_env.control.kernels.osc_torque`,
         written into ``out``'s arrays (a new output if None)."""
-        flags, params = self._flags, self._params
-        if force is not None:
-            if measured_wrench is None:
-                raise InputError("measured_wrench is required with a force target")
-            omega, omega_bar = self._selection(force)
-            wrench_d = self._last_wrench
-            flags[0] = 1
-            params[5] = dt
-        else:
-            omega = omega_bar = self._eye_k
-            wrench_d = measured_wrench = self._zeros6
-            flags[0] = 0
+        if force is not None and measured_wrench is None:
+            raise InputError("measured_wrench is required with a force target")
+        kp, kv, omega, omega_bar, wrench_d, integral, flags, params = self.kernel_inputs(force, dt)
         flags[1] = extra_f_star is not None
         flags[2] = null_torque is not None
-        k, n = self._kp_k.shape[0], state.qd.shape[0]
+        k, n = kp.shape[0], state.qd.shape[0]
         if out is None or out.lam.shape != (k, k) or out.torque.shape != (n,):
             out = ControlOutput(np.empty(n), np.empty(k), np.empty(n), np.empty((k, k)), np.empty(6))
-        status = osc_torque_into(
-            state.jacobian,
-            state.mass_matrix_inv,
-            state.mass_matrix,
-            state.q,
-            state.qd,
-            state.position,
-            state.rotation,
-            state.twist,
-            state.jdot_qdot,
-            state.coriolis,
-            state.gravity,
-            target.position,
-            target.rotation,
-            target.velocity,
-            target.acceleration,
-            self._kp_k,
-            self._kv_k,
-            omega,
-            omega_bar,
-            wrench_d,
-            measured_wrench,
-            self.force_integral,
-            self._zeros6 if extra_f_star is None else extra_f_star,
-            self._zeros6 if null_torque is None else null_torque,
-            flags,
-            params,
-            out.torque,
-            out.f_star,
-            out.null_torque,
-            out.lam,
-            out.error,
-        )
+        zeros = self._zeros6
+        status = osc_torque(
+            state.jacobian, state.mass_matrix_inv, state.mass_matrix, state.q, state.qd, state.position, state.rotation,
+            state.twist, state.jdot_qdot, state.coriolis, state.gravity,
+            target.position, target.rotation, target.velocity, target.acceleration,
+            kp, kv, omega, omega_bar, wrench_d, zeros if measured_wrench is None else measured_wrench, integral,
+            zeros if extra_f_star is None else extra_f_star, zeros if null_torque is None else null_torque, flags, params,
+            out.torque, out.f_star, out.null_torque, out.lam, out.error,
+        )  # fmt: skip
         if status:
             raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
         return out
