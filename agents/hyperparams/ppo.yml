@@ -56,8 +56,12 @@ JS10/ObstacleCircling-v0:
 
 JS10/Polishing-v0:
   <<: *ppo-defaults
-  n_timesteps: 200000
+  n_timesteps: 300000
   gamma: 0.99
+  # Learning rate decayed linearly to 0: at a constant 3e-4 the deterministic policy swung between
+  # consecutive evaluations (force RMSE 0.34 -> 0.85 N between 190k and 200k on one seed), so the
+  # final model was wherever the last update left it.
+  learning_rate: lin_3.0e-4
   # The policy learns the approach on the tuned eq. 4.19 baseline (Kd 100, eps_th 0.05 m, both held:
   # their noise makes the impact peak vary by several N and drowns the force offset's effect)
   # through the force set-point offset (whole range, +-4 N: pushing harder far from the workpiece
