@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import ArmSpec, PlantEffects
-from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, control_step, obstacle_psp_torque
+from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, obstacle_psp_torque, physics_step, physics_workspace
 from js10_env.control.osc import (
     ControlOutput,
     ForceTarget,
@@ -34,9 +34,9 @@ from js10_env.control.osc import (
     joint_limit_torque,
     obstacle_avoidance_torque,
 )
-from js10_env.errors import ConfigError
+from js10_env.errors import ConfigError, InputError
 from js10_env.kinematics import solve_ik
-from js10_env.model import AnalyticModel
+from js10_env.model import AnalyticModel, ModelState
 from js10_env.plant import Plant
 from js10_env.tasks import TASKS, ObstacleCirclingTask, PhysicsBatch, PolishingTask, SingularApproachTask, Task
 
@@ -306,16 +306,25 @@ class JS10Env(gym.Env):
         self._lookahead = np.array([0.0, 0.1, 0.2])
         self._q_lower = np.array(self.model.model.lowerPositionLimit)
         self._q_upper = np.array(self.model.model.upperPositionLimit)
-        # The physics loop's compiled path (kernels.control_step) and its buffers.
+        # The physics loop's compiled path (kernels.physics_step) and its record of arrays, of
+        # which the env's state and control output are views.
         plant, nv, k = self.plant, self.model.nv, len(self.task.task_axes)
         self._fused_control = HAVE_NUMBA and self.controller.compiled and (not self.is_polishing or (plant.has_ft and plant.sensors_every_step))
-        self._control_output = ControlOutput(np.zeros(nv), np.zeros(k), np.zeros(nv), np.zeros((k, k)), np.zeros(6))
-        self._approach_inputs = np.zeros(6)  # surface z, Kd, eps_th, after-impact Kd, detection force, latched
+        self._workspace = physics_workspace(nv, k, self.frame_skip) if self._fused_control else None
+        if self._workspace is not None:
+            view = {name: self._workspace[name][0] for name in self._workspace.dtype.names}
+            self._ws = view
+            self._ws_state: ModelState | None = ModelState(**{f.name: view[f.name] for f in fields(ModelState)})
+            self._control_output = ControlOutput(view["torque"], view["f_star"], view["null_torque"], view["lam"], view["error"])
+            view["torque_limit"][:] = plant.torque_limit
+            view["ft_address"][:] = [plant._force_adr, plant._torque_adr] if plant.has_ft else [0, 0]
+        else:
+            self._ws_state = None
+            self._control_output = ControlOutput(np.zeros(nv), np.zeros(k), np.zeros(nv), np.zeros((k, k)), np.zeros(6))
         self._extra_f_star = np.zeros(6)
         self._zero_noise = np.zeros(6)
-        self._no_null_torque = np.zeros(nv)
+        self._zero_noise_rows = np.zeros((self.frame_skip, 6))
         self._ft_xmat = plant.data.site_xmat[plant.ft_site] if plant.has_ft else np.eye(3).reshape(-1)
-        self._ft_address = np.array([plant._force_adr, plant._torque_adr] if plant.has_ft else [0, 0], dtype=np.int64)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
@@ -353,10 +362,12 @@ class JS10Env(gym.Env):
         self.time = 0.0
         self.physics_step_count = 0
         self.steps = 0
-        self.state = self.model.update(q0, np.zeros(6), check=False)
+        self.state = self.model.update(q0, np.zeros(6), check=False, out=self._ws_state)
         self._tabulate_references()
         # The F/T is tared with the arm held at rest (static tool weight, payload error included).
         self._tare_with_static_tool()
+        if self._workspace is not None:
+            self._ws["ft_tare"][:] = self.ft_tare
         self.ft_reading = np.zeros(6)
         self.kp = self.nominal_kp.copy()
         self.zeta = self.nominal_zeta
@@ -588,46 +599,54 @@ class JS10Env(gym.Env):
         warnings = d.warning.number  # a live view of MuJoCo's warning counters
         bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
         bad_count = int(warnings[bad_qacc])
-        positions = np.empty((n_steps, 3))
-        torques = np.empty((n_steps, 6))
-        speeds = np.empty(n_steps)
-        ori_err = np.zeros(n_steps)
-        demands = np.empty(n_steps)
         normal = np.zeros(n_steps)
         touch = np.zeros(n_steps, dtype=bool)
         trace = self.record_trace
         terminated = False
         done = 0
         state, out = self.state, self._control_output  # overwritten in place at every physics step
-        if fused:  # the F/T reading, eq. 4.18-4.19, the OSC and the bookkeeping in one compiled call
+        if fused:  # the model terms, the F/T reading, eq. 4.18-4.19, the OSC and the bookkeeping in one compiled call
+            ws, view = self._workspace, self._ws
+            positions, torques, speeds = view["positions"], view["torques"], view["speeds"]
+            ori_err, demands = view["orientation_errors"], view["demands"]
             kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, flags, params = ctrl.kernel_inputs(self.force_target if polishing else None, dt)
-            approach, no_null = self._approach_inputs, self._no_null_torque
+            approach = view["approach"]
             if polishing:
                 approach[:] = (surface_z, kd_approach, threshold, self.kd_contact, self.impact_detect_force, float(self.contact_latched))
-            ft_xmat, sensordata, ft_address, ft_tare, wrench = self._ft_xmat, d.sensordata, self._ft_address, self.ft_tare, self.ft_reading
-            target_rotation = self.target_rotation
+            view["target_rotation"][:] = self.target_rotation
+            noise_rows = self._zero_noise_rows if noise is None else noise
+            zero_null, sensordata, ft_xmat = view["zero_null"], d.sensordata, self._ft_xmat
+            terms, pack = model.terms, model.pack
+            null_from_state = avoid or bool(jl_gain)  # a null-space torque computed from the packed state
+            flags[2] = null_from_state
+        else:
+            positions = np.empty((n_steps, 3))
+            torques = np.empty((n_steps, 6))
+            speeds = np.empty(n_steps)
+            ori_err = np.zeros(n_steps)
+            demands = np.empty(n_steps)
         qpos, qvel, ctrl_in, update, advance = d.qpos, d.qvel, d.ctrl, model.update, plant.advance  # live views of MjData
         for i in range(n_steps):
-            state = update(qpos, qvel, check=False, out=state)  # in place: env.state
             if fused:
-                null_torque = None
-                if avoid:
-                    null_torque = self._obstacle_torque(state)
-                if jl_gain:
-                    jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
-                    null_torque = jl if null_torque is None else null_torque + jl
-                flags[2] = null_torque is not None
-                status = control_step(
-                    state.jacobian, state.mass_matrix_inv, state.mass_matrix, state.q, state.qd, state.position, state.rotation,
-                    state.twist, state.jdot_qdot, state.coriolis, state.gravity, target_pos[i], target_rotation, vel6[i], acc6[i],
-                    kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, no_null if null_torque is None else null_torque, flags, params,
-                    ft_xmat, sensordata, ft_address, ft_tare, zero_noise if noise is None else noise[i], wrench,
-                    approach, extra_buf, out.torque, out.f_star, out.null_torque, out.lam, out.error,
-                    limit, ctrl_in, i, torques, demands, positions, speeds, ori_err,
+                raw = terms(qpos, qvel)
+                null_torque = zero_null
+                if null_from_state:
+                    pack(qpos, qvel, raw, state)  # the state's arrays are views of the workspace
+                    if avoid:
+                        null_torque = self._obstacle_torque(state)
+                    if jl_gain:
+                        jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                        null_torque = jl if not avoid else null_torque + jl
+                status = physics_step(
+                    ws, *raw, qpos, qvel, ctrl_in, sensordata, ft_xmat, kp_k, kv_k, omega, omega_bar, wrench_d, force_integral,
+                    flags, params, target_pos, vel6, acc6, noise_rows, null_torque, i, not null_from_state,
                 )  # fmt: skip
-                if status:
+                if status == 1:
                     raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
+                if status == 2:
+                    raise InputError(f"A(q) is singular at q = {state.q}")
             else:
+                state = update(qpos, qvel, check=False, out=state)  # in place: env.state
                 target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
                 force = wrench = extra = null_torque = None
                 if polishing:
@@ -674,7 +693,7 @@ class JS10Env(gym.Env):
             if polishing:
                 normal[i] = self.normal_force = plant.surface_normal_force  # the pad-workpiece contacts, scanned in advance()
             ncon = d.ncon
-            if ncon and ncon > len(plant.surface_contacts):  # contacts besides the pad on the workpiece
+            if ncon and ncon > plant.n_surface_contacts:  # contacts besides the pad on the workpiece
                 touch[i], reason = self._contact_check()
                 if reason:
                     self.terminated_reason, terminated = reason, True
@@ -698,11 +717,11 @@ class JS10Env(gym.Env):
         batch = PhysicsBatch(
             time=times[:done] + dt,
             position_error=np.sqrt(np.einsum("ij,ij->i", pos_diff, pos_diff)),
-            orientation_error=ori_err[:done],
+            orientation_error=ori_err[:done].copy(),  # copies: the fused path's rows are reused
             effort=np.einsum("ij,ij->i", scaled, scaled),
             peak_torque=np.abs(torques[:done]).max(axis=1),
-            torque_demand=demands[:done],
-            speed=speeds[:done],
+            torque_demand=demands[:done].copy(),
+            speed=speeds[:done].copy(),
             normal_force=normal[:done],
             obstacle_contact=touch[:done],
         )
@@ -771,7 +790,6 @@ class JS10Env(gym.Env):
             return np.zeros(state.qd.shape[0])
         torque, _ = obstacle_avoidance_torque(points, jacs, radii, state.mass_matrix_inv, self.task.obstacle, self.obstacle_gain, self.obstacle_influence)  # type: ignore[attr-defined]
         return torque
-
 
     def _obstacle_near(self) -> bool:
         """Whether any PSP may come within the potential's influence during the next policy step.

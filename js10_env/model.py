@@ -56,6 +56,9 @@ class ModelState:
 
 _STATE_FIELDS = tuple(f.name for f in fields(ModelState))
 
+PinocchioTerms = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""(pose (4, 4), J (6, n), A's upper triangle (n, n), nle (n,), g (n,), Jdot qdot (6,))."""
+
 
 class AnalyticModel:
     """Pinocchio model of an :class:`ArmSpec` arm, evaluated at an operational frame.
@@ -113,39 +116,23 @@ class AnalyticModel:
         if check:
             q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
             self.check_state(q, qd)
-        model, data, fid = self.model, self.data, self.frame_id
-        if self.backend != "numba":  # the state keeps q and qd: copy the caller's (MjData.qpos is live)
-            if out is not None:
-                out.q[:] = q
-                out.qd[:] = qd
-                q, qd = out.q, out.qd
-            elif not check:
-                q, qd = q.copy(), qd.copy()
-        # One pass: kinematics (qddot = 0, so the frame acceleration is Jdot qdot), mass matrix
-        # (upper triangle), nonlinear effects, joint Jacobians and gravity.
-        pin.computeAllTerms(model, data, q, qd)
-        pin.updateFramePlacement(model, data, fid)
-        jdot_qdot = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        jac = pin.getFrameJacobian(model, data, fid, _LWA)
         if self.backend == "numba":  # the kernel copies q and qd into the state
-            if out is None:
-                n = self.nv
-                out = ModelState(*(np.empty(shape) for shape in (n, n, 3, (3, 3), 6)), jac, jdot_qdot, *(np.empty(shape) for shape in ((n, n), (n, n), n, n)))
-            ok = pack_model_state(
-                q, qd, data.oMf[fid].homogeneous, jac, data.M, data.nle, data.g,
-                out.position, out.rotation, out.twist, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity, out.q, out.qd,
-            )  # fmt: skip
-            out.jacobian, out.jdot_qdot = jac, jdot_qdot
-            if not ok:
-                raise InputError(f"A(q) is singular at q = {out.q}")
-            return out
+            return self.pack(q, qd, self.terms(q, qd), out)
+        model, data = self.model, self.data
+        # the state keeps q and qd: copy the caller's (MjData.qpos is live)
+        if out is not None:
+            out.q[:] = q
+            out.qd[:] = qd
+            q, qd = out.q, out.qd
+        elif not check:
+            q, qd = q.copy(), qd.copy()
+        pose, jac, _, _, _, jdot_qdot = self.terms(q, qd)
         mass = data.M.copy()
         flat = mass.reshape(-1)
         flat[self._lower_flat] = flat[self._upper_flat]  # crba fills only the upper triangle
         mass_inv = pin.computeMinverse(model, data, q).copy()
         flat = mass_inv.reshape(-1)
         flat[self._lower_flat] = flat[self._upper_flat]
-        pose = data.oMf[fid].homogeneous
         grav = data.g.copy()
         state = ModelState(
             q=q,
@@ -164,6 +151,34 @@ class AnalyticModel:
             return state
         for name in _STATE_FIELDS:
             setattr(out, name, getattr(state, name))
+        return out
+
+    def terms(self, q: np.ndarray, qd: np.ndarray) -> PinocchioTerms:
+        """One pass of Pinocchio at (q, qd), unchecked: the operational frame's pose (4, 4) and
+        J (6, n), A(q)'s upper triangle (``crba`` fills only that), nle = b + g, g and Jdot qdot
+        (kinematics at qddot = 0, so the frame's classical acceleration is Jdot qdot). Pinocchio's
+        own arrays: valid until the next pass. :meth:`update` is this plus :meth:`pack`."""
+        model, data, fid = self.model, self.data, self.frame_id
+        pin.computeAllTerms(model, data, q, qd)
+        pose = pin.updateFramePlacement(model, data, fid).homogeneous
+        jdot_qdot = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        return pose, pin.getFrameJacobian(model, data, fid, _LWA), data.M, data.nle, data.g, jdot_qdot
+
+    def pack(self, q: np.ndarray, qd: np.ndarray, terms: PinocchioTerms, out: ModelState | None = None) -> ModelState:
+        """The :class:`ModelState` of :meth:`terms` at (q, qd) (compiled backend): A(q)
+        symmetrized, A^-1, J qdot, b = nle - g (eq. 3.22-3.26), written into ``out``'s arrays if
+        given (each overwritten in place, so views of them stay valid)."""
+        if out is None:
+            n = self.nv
+            shapes = (n, n, 3, (3, 3), 6, (6, n), 6, (n, n), (n, n), n, n)
+            out = ModelState(*(np.empty(shape) for shape in shapes))
+        pose, jac, mass_upper, nle, gravity, jdot_qdot = terms
+        ok = pack_model_state(
+            q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, out.position, out.rotation, out.twist, out.jacobian,
+            out.jdot_qdot, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity, out.q, out.qd,
+        )  # fmt: skip
+        if not ok:
+            raise InputError(f"A(q) is singular at q = {out.q}")
         return out
 
     def frame_pose(self, q: np.ndarray, frame: str | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from js10_env.arm import FT_SITE, JOINT_NAMES, TOOL_TIP_SITE, ArmSpec, PlantEffects, build_mjcf
-from js10_env.control.kernels import HAVE_NUMBA, add_sliding_friction, rotate_wrench
+from js10_env.control.kernels import HAVE_NUMBA, rotate_wrench, surface_contact_friction
 from js10_env.errors import ConfigError, InputError
 
 
@@ -96,14 +96,16 @@ class Plant:
             self._friction_applied = False
             self._pad_xfrc = self.data.xfrc_applied[self._pad_body]  # live views of MjData rows
             self._pad_xipos = self.data.xipos[self._pad_body]
+            self._pyramidal = int(self.model.opt.cone) == int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
+            self._contact_summary = np.zeros(3)  # count, total normal force, friction applied
+            self._surface_index = np.zeros(8, dtype=np.int64)
+            self._surface_force = np.zeros(8)
         self._pairs: list[list[int]] | None = None
-        self.surface_contacts: list[tuple[int, float]] = []
-        """(contact index, normal force N) of the friction pair's contacts in ``data`` now."""
+        self.n_surface_contacts = 0
+        """How many of the contacts in ``data`` are the friction pair's (the surface on the pad)."""
         self.surface_normal_force = 0.0
         """Their total normal force (N): the true contact force of the surface on the pad."""
-        self.arm_geoms = {
-            i for i in range(self.model.ngeom) if int(self.model.geom_bodyid[i]) != 0 and int(self.model.geom_contype[i]) & 1
-        }
+        self.arm_geoms = {i for i in range(self.model.ngeom) if int(self.model.geom_bodyid[i]) != 0 and int(self.model.geom_contype[i]) & 1}
 
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Set the joint state and recompute derived quantities."""
@@ -114,13 +116,21 @@ class Plant:
         self.data.qvel[:] = 0.0 if qd is None else qd
         mujoco.mj_forward(self.model, self.data)
         self._pairs = None
-        self._scan_surface_contacts()
+        self._update_surface_contacts()
 
     def forward(self) -> None:
         """``mj_forward`` at the present state (e.g. after moving a mocap body), contacts rescanned."""
         mujoco.mj_forward(self.model, self.data)
         self._pairs = None
-        self._scan_surface_contacts()
+        self._update_surface_contacts()
+
+    @property
+    def surface_contacts(self) -> list[tuple[int, float]]:
+        """(contact index, normal force N) of the friction pair's contacts in ``data`` now."""
+        if self.surface_friction is None:
+            return []
+        n = self.n_surface_contacts
+        return list(zip(self._surface_index[:n].tolist(), self._surface_force[:n].tolist(), strict=True))
 
     @property
     def q(self) -> np.ndarray:
@@ -136,70 +146,80 @@ class Plant:
         self.advance()
 
     def advance(self) -> None:
-        """One physics step with the present ``data.ctrl`` (and the surface friction, if any)."""
-        if self.surface_friction is not None:
-            self._apply_surface_friction()
+        """One physics step with the present ``data.ctrl`` (and the surface friction, if any:
+        set from the contacts after each step, for the next one)."""
         mujoco.mj_step(self.model, self.data)
         self._pairs = None
-        self._scan_surface_contacts()
+        if self.surface_friction is not None:
+            self._update_surface_contacts()
 
     def contact_pairs(self) -> list[list[int]]:
-        """[geom1, geom2] of each contact in ``data``, listed once per physics step (the friction
-        scan and the env's collision check share it)."""
+        """[geom1, geom2] of each contact in ``data``, listed once per physics step (the env's
+        collision check uses it)."""
         if self._pairs is None:
             self._pairs = self.data.contact.geom.tolist() if self.data.ncon else []
         return self._pairs
 
-    def _scan_surface_contacts(self) -> None:
-        """Find the friction pair's contacts in ``data`` and their normal forces (once per step:
-        the friction of the next step and the env's force metric both use them)."""
-        if self.surface_friction is None:
+    def _update_surface_contacts(self) -> None:
+        """Find the friction pair's contacts in ``data`` and their normal forces, and set the pad
+        body's ``xfrc_applied`` to their regularized Coulomb friction for the next step (once per
+        step, after it: the env's force metric reads the forces, ``mj_step`` the friction)."""
+        sf = self.surface_friction
+        if sf is None:
             return
-        d = self.data
-        found: list[tuple[int, float]] = []
-        total = 0.0
-        if d.ncon:
-            surface, pad = self._friction_geoms
-            for i, (g1, g2) in enumerate(self.contact_pairs()):
-                if (g1 == surface and g2 == pad) or (g1 == pad and g2 == surface):
-                    mujoco.mj_contactForce(self.model, d, i, self._contact_force)
-                    normal_force = float(self._contact_force[0])
-                    found.append((i, normal_force))
-                    total += normal_force
-        self.surface_contacts = found
-        self.surface_normal_force = total
-
-    def _apply_surface_friction(self) -> None:
-        """Set the pad body's xfrc_applied to the regularized Coulomb friction of its contacts."""
         m, d = self.model, self.data
         xfrc = self._pad_xfrc
+        ncon = d.ncon
+        if not ncon:
+            if self._friction_applied:
+                xfrc[:] = 0.0
+                self._friction_applied = False
+            self.n_surface_contacts = 0
+            self.surface_normal_force = 0.0
+            return
+        # velocity (omega, v) of the pad body at its COM, world frame
+        mujoco.mj_objectVelocity(m, d, self._obj_body, self._pad_body, self._velocity, 0)
+        if ncon > len(self._surface_index):
+            self._surface_index = np.zeros(2 * ncon, dtype=np.int64)
+            self._surface_force = np.zeros(2 * ncon)
+        contact = d.contact
+        surface, pad = self._friction_geoms
+        if HAVE_NUMBA:
+            summary = self._contact_summary
+            summary[2] = self._friction_applied
+            surface_contact_friction(
+                contact.geom, contact.efc_address, contact.dim, d.efc_force, self._pyramidal, surface, pad, contact.pos,
+                contact.frame, self._velocity, self._pad_xipos, sf.mu, sf.slip_velocity, xfrc, summary,
+                self._surface_index, self._surface_force,
+            )  # fmt: skip
+            self.n_surface_contacts = int(summary[0])
+            self.surface_normal_force = float(summary[1])
+            self._friction_applied = summary[2] != 0.0
+            return
+        count, total = 0, 0.0
+        for i, (g1, g2) in enumerate(self.contact_pairs()):
+            if (g1 == surface and g2 == pad) or (g1 == pad and g2 == surface):
+                mujoco.mj_contactForce(m, d, i, self._contact_force)
+                normal_force = float(self._contact_force[0])
+                self._surface_index[count], self._surface_force[count] = i, normal_force
+                count += 1
+                total += normal_force
+        self.n_surface_contacts, self.surface_normal_force = count, total
         if self._friction_applied:
             xfrc[:] = 0.0
             self._friction_applied = False
-        if not self.surface_contacts:
-            return
-        sf = self.surface_friction
-        contact = d.contact
-        points, frames = contact.pos, contact.frame
-        com = self._pad_xipos
-        have_velocity = False
-        for i, normal_force in self.surface_contacts:
+        com, omega, v_com = self._pad_xipos, self._velocity[:3], self._velocity[3:]
+        for c in range(count):
+            i, normal_force = int(self._surface_index[c]), float(self._surface_force[c])
             if normal_force <= 0.0:
                 continue
-            if not have_velocity:  # velocity (omega, v) of the pad body at its COM, world frame
-                mujoco.mj_objectVelocity(m, d, self._obj_body, self._pad_body, self._velocity, 0)
-                have_velocity = True
-            if HAVE_NUMBA:
-                add_sliding_friction(self._velocity, points[i], com, frames[i, :3], sf.mu, normal_force, sf.slip_velocity, xfrc)
-            else:
-                point, normal = points[i].copy(), frames[i, :3].copy()
-                omega, v_com = self._velocity[:3], self._velocity[3:]
-                v_point = v_com + np.cross(omega, point - com)
-                v_t = v_point - normal * float(normal.dot(v_point))
-                speed = math.sqrt(float(v_t.dot(v_t)) + sf.slip_velocity**2)
-                force = -sf.mu * normal_force * v_t / speed
-                xfrc[:3] += force
-                xfrc[3:] += np.cross(point - com, force)
+            point, normal = contact.pos[i].copy(), contact.frame[i, :3].copy()
+            v_point = v_com + np.cross(omega, point - com)
+            v_t = v_point - normal * float(normal.dot(v_point))
+            speed = math.sqrt(float(v_t.dot(v_t)) + sf.slip_velocity**2)
+            force = -sf.mu * normal_force * v_t / speed
+            xfrc[:3] += force
+            xfrc[3:] += np.cross(point - com, force)
             self._friction_applied = True
 
     def ft_wrench_world(self, tare: np.ndarray | None = None, noise: np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
@@ -240,6 +260,8 @@ class Plant:
         m.opt.disableflags = flags & ~self._sensor_bit
         if forward:
             mujoco.mj_forward(m, d)
+            self._pairs = None
+            self._update_surface_contacts()  # mj_forward recomputed the contacts
         else:
             mujoco.mj_rnePostConstraint(m, d)
             mujoco.mj_sensorAcc(m, d)

@@ -223,7 +223,9 @@ def test_parse_key_value() -> None:
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_yaml_hyperparams(env_id: str, algo: str) -> None:
     hp = load_hyperparams(env_id, algo)
-    assert hp["policy"] == "MlpPolicy" and hp["learning_rate"] == pytest.approx(3e-4) and hp["gamma"] in (0.98, 0.99)
+    rate = hp["learning_rate"]  # a number or "lin_<number>" (linear decay from it to 0)
+    initial_rate = float(rate.removeprefix("lin_")) if isinstance(rate, str) else rate
+    assert hp["policy"] == "MlpPolicy" and initial_rate == pytest.approx(3e-4) and hp["gamma"] in (0.98, 0.99)
     assert isinstance(hp.get("env_kwargs", {}), dict)
     assert hp["n_timesteps"] <= (150_000 if algo == "sac" else 500_000)
     kwargs = build_model_kwargs(algo, hp, n_actions=7)

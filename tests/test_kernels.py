@@ -136,6 +136,59 @@ def test_sliding_friction_and_wrench_rotation_kernels_match_numpy() -> None:
         assert np.allclose(out, np.concatenate((rot @ data[1:4], rot @ data[5:8])) - tare + noise, rtol=1e-14, atol=1e-14)
 
 
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+def test_surface_contacts_and_friction_match_mj_contact_force(cone: str) -> None:
+    """The plant's contact scan (kernels.surface_contact_friction, or its numpy twin) finds the
+    pad-workpiece contacts with the normal forces of ``mj_contactForce`` (elliptic cone: the
+    efc force at the contact's address; pyramidal, with condim 3: the sum of the pyramid's
+    edges), and sets the pad's xfrc_applied to mu F_n against the sliding of each."""
+    import mujoco
+
+    from js10_env.env import JS10Env
+
+    env = JS10Env(task="Polishing")
+    env.reset(seed=2)
+    action = env.action_for(2500.0, 1.0, 100.0, 0.0, 0.05)
+    while env.normal_force <= 0.0:
+        env.step(action)
+    for _ in range(5):  # sliding along the path
+        env.step(action)
+    plant = env.plant
+    m, d = plant.model, plant.data
+    if cone == "pyramidal":
+        m.opt.cone = int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
+        m.geom_condim[plant._friction_geoms[0]] = 3  # the workpiece's (it has the contact's priority)
+        plant._pyramidal = True
+    plant.forward()
+    contacts = plant.surface_contacts
+    assert contacts and plant.n_surface_contacts == len(contacts)
+    if cone == "pyramidal":
+        assert all(int(d.contact.dim[i]) == 3 for i, _ in contacts)
+    result = np.zeros(6)
+    expected_xfrc = np.zeros(6)
+    velocity = np.zeros(6)
+    mujoco.mj_objectVelocity(m, d, int(mujoco.mjtObj.mjOBJ_BODY), plant._pad_body, velocity, 0)
+    com = d.xipos[plant._pad_body]
+    sf = plant.surface_friction
+    for i, normal_force in contacts:
+        mujoco.mj_contactForce(m, d, i, result)
+        assert normal_force == result[0]
+        if normal_force > 0:
+            point, normal = d.contact.pos[i], d.contact.frame[i, :3]
+            v_point = velocity[3:] + np.cross(velocity[:3], point - com)
+            v_t = v_point - normal * normal.dot(v_point)
+            force = -sf.mu * normal_force * v_t / np.sqrt(v_t.dot(v_t) + sf.slip_velocity**2)
+            expected_xfrc[:3] += force
+            expected_xfrc[3:] += np.cross(point - com, force)
+    assert plant.surface_normal_force == pytest.approx(sum(f for _, f in contacts), rel=1e-15)
+    assert plant.surface_normal_force > 0.0
+    np.testing.assert_allclose(d.xfrc_applied[plant._pad_body], expected_xfrc, rtol=1e-12, atol=1e-12)
+    m.geom_pos[plant._friction_geoms[1]] += [0.0, 0.0, 0.5]  # lift the pad off: no contact, no friction
+    plant.forward()
+    assert plant.n_surface_contacts == 0 and plant.surface_normal_force == 0.0
+    assert not np.any(d.xfrc_applied[plant._pad_body])
+
+
 def test_obstacle_psp_kernel_equals_the_numpy_psps_and_eq_4_6_torque() -> None:
     """The kernel's own chain kinematics give the same PSP clearance, speed and Gamma_o as the
     env's Pinocchio-frame PSPs and obstacle_avoidance_torque, near and far from the sphere."""
@@ -240,9 +293,10 @@ def test_update_compute_and_ft_into_reused_outputs_match_fresh_ones(spec: ArmSpe
         ("FreeMotion", {"task_dof": 6}, (2500.0, 1.0)),
     ],
 )
-def test_fused_control_step_equals_the_step_by_step_path_to_the_bit(task: str, kwargs: dict, gains: tuple) -> None:
-    """kernels.control_step (F/T, impact latch, eq. 4.18-4.19, OSC, bookkeeping in one call)
-    gives the same episode as the env's call-by-call path: observations, rewards, metrics."""
+def test_fused_physics_step_equals_the_step_by_step_path_to_the_bit(task: str, kwargs: dict, gains: tuple) -> None:
+    """kernels.physics_step (model terms, F/T, impact latch, eq. 4.18-4.19, OSC, bookkeeping in
+    one call on the env's workspace record) gives the same episode as the env's call-by-call
+    path: observations, rewards, metrics."""
     from js10_env.env import JS10Env
 
     episodes = []

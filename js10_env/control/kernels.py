@@ -205,9 +205,12 @@ def pack_model_state(
     mass_upper: np.ndarray,
     nle: np.ndarray,
     gravity: np.ndarray,
+    jdot_qdot: np.ndarray,
     position: np.ndarray,
     rotation: np.ndarray,
     twist: np.ndarray,
+    jac_out: np.ndarray,
+    jdot_qdot_out: np.ndarray,
     mass: np.ndarray,
     mass_inv: np.ndarray,
     coriolis: np.ndarray,
@@ -216,13 +219,18 @@ def pack_model_state(
     qd_out: np.ndarray,
 ) -> bool:
     """Pinocchio's outputs into the caller's arrays (a :class:`~js10_env.model.ModelState`'s):
-    position, rotation, twist J qdot, A(q) (symmetrized from its upper triangle), A^-1,
-    b = nle - g, g, and copies of q and qd; False if A is singular. Writing into the caller's
-    arrays saves boxing returned ones (~1 us each): the env's physics loop reuses one state."""
+    position, rotation, twist J qdot, copies of J and Jdot qdot, A(q) (symmetrized from its upper
+    triangle), A^-1, b = nle - g, g, and copies of q and qd; False if A is singular. Writing into
+    the caller's arrays saves boxing returned ones (~1 us each): the env's physics loop reuses
+    one state (and views of it)."""
     n = qd.shape[0]
     for i in range(n):
         q_out[i] = q[i]
         qd_out[i] = qd[i]
+    for i in range(6):
+        jdot_qdot_out[i] = jdot_qdot[i]
+        for j in range(n):
+            jac_out[i, j] = jac[i, j]
     for i in range(3):
         position[i] = pose[i, 3]
         for j in range(3):
@@ -474,9 +482,64 @@ def add_sliding_friction(
 
 
 @_jit
-def rotate_wrench(
-    site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int, tare: np.ndarray, noise: np.ndarray, out: np.ndarray
+def surface_contact_friction(
+    geom: np.ndarray,
+    efc_address: np.ndarray,
+    dim: np.ndarray,
+    efc_force: np.ndarray,
+    pyramidal: bool,
+    surface: int,
+    pad: int,
+    points: np.ndarray,
+    frames: np.ndarray,
+    velocity: np.ndarray,
+    com: np.ndarray,
+    mu: float,
+    slip_velocity: float,
+    xfrc: np.ndarray,
+    summary: np.ndarray,
+    index_out: np.ndarray,
+    force_out: np.ndarray,
 ) -> None:
+    """The surface-pad contacts among MuJoCo's contacts (``geom`` (ncon, 2), ``efc_address``,
+    ``dim``: ``MjData.contact``'s), their normal forces as ``mj_contactForce`` gives them
+    (``efc_force`` at the contact's address; the sum of the pyramid's edges for a pyramidal
+    cone), into ``index_out`` / ``force_out``, and the pad body's ``xfrc_applied`` row set to
+    their friction (:func:`add_sliding_friction`; ``velocity`` is the pad's (omega, v_com)).
+    ``summary`` = [count, total normal force, friction applied 0/1]: its applied flag in says
+    whether ``xfrc`` holds an earlier step's friction (cleared first)."""
+    count = 0
+    total = 0.0
+    for i in range(geom.shape[0]):
+        g1, g2 = geom[i, 0], geom[i, 1]
+        if (g1 == surface and g2 == pad) or (g1 == pad and g2 == surface):
+            address = efc_address[i]
+            normal_force = 0.0
+            if address >= 0:
+                if dim[i] == 1 or not pyramidal:
+                    normal_force = efc_force[address]
+                else:
+                    for j in range(2 * (dim[i] - 1)):
+                        normal_force += efc_force[address + j]
+            index_out[count] = i
+            force_out[count] = normal_force
+            count += 1
+            total += normal_force
+    if summary[2] != 0.0:
+        for j in range(6):
+            xfrc[j] = 0.0
+        summary[2] = 0.0
+    for c in range(count):
+        if force_out[c] > 0.0:
+            i = index_out[c]
+            add_sliding_friction(velocity, points[i], com, frames[i, :3], mu, force_out[c], slip_velocity, xfrc)
+            summary[2] = 1.0
+    summary[0] = count
+    summary[1] = total
+
+
+@_jit
+def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int, torque_adr: int, tare: np.ndarray, noise: np.ndarray, out: np.ndarray) -> None:
     """(R f, R t) - tare + noise into ``out`` (6,): a force/torque sensor pair from its site frame
     into the world frame, tared, with the sensor noise added."""
     for i in range(6):
@@ -658,62 +721,91 @@ def approach_damping(distance: float, kd: float, threshold: float) -> float:
     return kd * (1.0 - max(distance, 0.0) / threshold)
 
 
+def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
+    """The env's per-physics-step arrays as one record (a structured array of length 1), so that
+    :func:`physics_step` takes them as one argument instead of about 35 (numba unboxes each
+    array argument, ~0.05-0.1 us apiece). Python works on views of its fields (``ws["q"][0]``),
+    which the kernel overwrites in place:
+
+    * a :class:`~js10_env.model.ModelState`: q, qd (n,), position (3,), rotation (3, 3),
+      twist (6,), jacobian (6, n), jdot_qdot (6,), mass_matrix, mass_matrix_inv (n, n),
+      coriolis, gravity (n,);
+    * a :class:`~js10_env.control.osc.ControlOutput`: torque (n,), f_star (k,), null_torque (n,),
+      lam (k, k), error (6,);
+    * the inputs held over a policy step: target_rotation (3, 3), ft_tare (6,), ft_address (2,
+      int: force and torque sensor addresses), approach (6,: surface height, Kd, eps_th,
+      after-impact Kd, impact detection force, latched 0/1), torque_limit (n,), zero_null (n,);
+    * scratch: wrench (6,, the F/T reading), extra (6,, the extra F* of eq. 4.18-4.19);
+    * the policy step's records, one row per physics step: torques (frame_skip, n), demands,
+      speeds, orientation_errors (frame_skip,), positions (frame_skip, 3).
+    """
+    f8 = np.float64
+    dtype = np.dtype(
+        [
+            ("q", f8, (n,)), ("qd", f8, (n,)), ("position", f8, (3,)), ("rotation", f8, (3, 3)), ("twist", f8, (6,)),
+            ("jacobian", f8, (6, n)), ("jdot_qdot", f8, (6,)), ("mass_matrix", f8, (n, n)), ("mass_matrix_inv", f8, (n, n)),
+            ("coriolis", f8, (n,)), ("gravity", f8, (n,)),
+            ("torque", f8, (n,)), ("f_star", f8, (k,)), ("null_torque", f8, (n,)), ("lam", f8, (k, k)), ("error", f8, (6,)),
+            ("target_rotation", f8, (3, 3)), ("ft_tare", f8, (6,)), ("ft_address", np.int64, (2,)), ("approach", f8, (6,)),
+            ("torque_limit", f8, (n,)), ("zero_null", f8, (n,)), ("wrench", f8, (6,)), ("extra", f8, (6,)),
+            ("torques", f8, (frame_skip, n)), ("demands", f8, (frame_skip,)), ("positions", f8, (frame_skip, 3)),
+            ("speeds", f8, (frame_skip,)), ("orientation_errors", f8, (frame_skip,)),
+        ]
+    )  # fmt: skip
+    return np.zeros(1, dtype=dtype)
+
+
 @_jit
-def control_step(
+def physics_step(
+    ws: np.ndarray,
+    pose: np.ndarray,
     jac: np.ndarray,
-    mass_inv: np.ndarray,
-    mass: np.ndarray,
-    q: np.ndarray,
-    qd: np.ndarray,
-    position: np.ndarray,
-    rotation: np.ndarray,
-    twist: np.ndarray,
-    jdot_qdot: np.ndarray,
-    coriolis: np.ndarray,
+    mass_upper: np.ndarray,
+    nle: np.ndarray,
     gravity: np.ndarray,
-    target_position: np.ndarray,
-    target_rotation: np.ndarray,
-    target_velocity: np.ndarray,
-    target_acceleration: np.ndarray,
+    jdot_qdot: np.ndarray,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    ctrl: np.ndarray,
+    sensordata: np.ndarray,
+    ft_xmat: np.ndarray,
     kp: np.ndarray,
     kv: np.ndarray,
     omega: np.ndarray,
     omega_bar: np.ndarray,
     wrench_desired: np.ndarray,
     force_integral: np.ndarray,
-    null_torque: np.ndarray,
     flags: np.ndarray,
     params: np.ndarray,
-    ft_xmat: np.ndarray,
-    sensordata: np.ndarray,
-    ft_address: np.ndarray,
-    ft_tare: np.ndarray,
+    target_positions: np.ndarray,
+    target_velocities: np.ndarray,
+    target_accelerations: np.ndarray,
     ft_noise: np.ndarray,
-    wrench: np.ndarray,
-    approach: np.ndarray,
-    extra: np.ndarray,
-    torque_out: np.ndarray,
-    f_star_out: np.ndarray,
-    gamma0_out: np.ndarray,
-    lam_out: np.ndarray,
-    error_out: np.ndarray,
-    torque_limit: np.ndarray,
-    ctrl: np.ndarray,
+    null_torque: np.ndarray,
     row: int,
-    torques: np.ndarray,
-    demands: np.ndarray,
-    positions: np.ndarray,
-    speeds: np.ndarray,
-    orientation_errors: np.ndarray,
+    pack: bool,
 ) -> int:
-    """One physics step of the env's controller in one call (what the env's loop otherwise does
-    in four): with a force target (``flags[0]``), the F/T reading (:func:`rotate_wrench` into
-    ``wrench``), the impact latch and the damping of eq. 4.18-4.19 as the extra F*
-    (``approach`` = [surface height, Kd, eps_th, after-impact Kd, impact detection force,
-    latched 0/1], the latch updated in place); then :func:`osc_torque` and
-    :func:`apply_and_record`. Returns the OSC's status."""
+    """One physics step of the env's controller in one call, on the record ``ws`` of
+    :func:`physics_workspace`: with ``pack``, Pinocchio's terms into the model state
+    (:func:`pack_model_state`; without, the caller packed them already, to compute a null-space
+    torque from the state); with a force target (``flags[0]``), the F/T reading
+    (:func:`rotate_wrench` into ``wrench``, with noise row ``row`` of ``ft_noise``), the impact
+    latch and the damping of eq. 4.18-4.19 as the extra F* (the latch updated in place); then
+    :func:`osc_torque` at row ``row`` of the reference arrays and :func:`apply_and_record` into
+    row ``row`` of the records. Returns 0, 1 if Lambda^-1 is singular with the plain inverse, 2
+    if A(q) is singular."""
+    w = ws[0]
+    position, twist, approach, extra, wrench = w.position, w.twist, w.approach, w.extra, w.wrench
+    if pack:
+        ok = pack_model_state(
+            qpos, qvel, pose, jac, mass_upper, nle, gravity, jdot_qdot, position, w.rotation, twist, w.jacobian,
+            w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd,
+        )  # fmt: skip
+        if not ok:
+            return 2
     if flags[0] != 0:
-        rotate_wrench(ft_xmat, sensordata, ft_address[0], ft_address[1], ft_tare, ft_noise, wrench)
+        address = w.ft_address
+        rotate_wrench(ft_xmat, sensordata, address[0], address[1], w.ft_tare, ft_noise[row], wrench)
         if -wrench[2] > approach[4]:
             approach[5] = 1.0
         gain = approach_damping(position[2] - approach[0], approach[1], approach[2])  # eq. 4.19
@@ -724,11 +816,12 @@ def control_step(
             flags[1] = 1
         else:
             flags[1] = 0
+    torque, error = w.torque, w.error
     status = osc_torque(
-        jac, mass_inv, mass, q, qd, position, rotation, twist, jdot_qdot, coriolis, gravity,
-        target_position, target_rotation, target_velocity, target_acceleration, kp, kv, omega, omega_bar,
+        w.jacobian, w.mass_matrix_inv, w.mass_matrix, w.q, w.qd, position, w.rotation, twist, w.jdot_qdot, w.coriolis, w.gravity,
+        target_positions[row], w.target_rotation, target_velocities[row], target_accelerations[row], kp, kv, omega, omega_bar,
         wrench_desired, wrench, force_integral, extra, null_torque, flags, params,
-        torque_out, f_star_out, gamma0_out, lam_out, error_out,
+        torque, w.f_star, w.null_torque, w.lam, error,
     )  # fmt: skip
-    apply_and_record(torque_out, torque_limit, ctrl, row, torques, demands, position, positions, twist, speeds, error_out, orientation_errors)
+    apply_and_record(torque, w.torque_limit, ctrl, row, w.torques, w.demands, position, w.positions, twist, w.speeds, error, w.orientation_errors)
     return status

@@ -523,7 +523,7 @@ class OperationalSpaceController:
         """(kp, kv, Omega, Omega-bar, F_d, force integral, flags, params): the controller's inputs
         of :func:`~js10_env.control.kernels.osc_torque` for ``force`` (None: motion only), for a
         caller that fuses the law into its own compiled step (the env's physics loop,
-        :func:`~js10_env.control.kernels.control_step`). Valid until the next :meth:`set_gains`;
+        :func:`~js10_env.control.kernels.physics_step`). Valid until the next :meth:`set_gains`;
         flags[1] (extra F*) and flags[2] (null-space torque) are the caller's to set per call."""
         if not self.compiled:
             raise ConfigError("kernel_inputs needs the compiled lean law (backend 'numba', axes (0, 1, 2) or all six, axis-angle error)")
