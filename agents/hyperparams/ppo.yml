@@ -67,12 +67,17 @@ JS10/Polishing-v0:
   # through the force set-point offset (whole range, +-4 N: pushing harder far from the workpiece
   # shortens the approach, easing in the last millimetres before contact lowers the impact,
   # benchmarks/scripted_approach.py) and the after-impact Kd (whole range); offsets, stiffness and
-  # zeta stay at the thesis values (x, y offsets under exploration noise cost path RMSE).
+  # zeta stay at the thesis values; x, y offsets within +-0.5 mm (residual scale 0.025 of the 20 mm
+  # bound: a feed-forward against the pad's friction, as on FreeMotion; at larger scales their
+  # exploration noise cost path RMSE) with the path term 20 x (at 1 x, -0.003 per step for a 0.3 mm
+  # error, it gave no signal).
   # gSDE (state-dependent exploration, noise resampled every 8 steps): the push-then-ease shape is
   # a function of the gap, which per-step Gaussian noise (averaged over the ~13 steps of the
   # final millimetres) never tried; log_std_init -3.5 gives an initial action std of ~0.16.
-  # The impact term weighs 0.5 per N (2.5 x the env's default): at 0.2 per N the time term makes a
-  # harder, faster approach the better trade; the force term 4 x (0.2 per N of error in contact):
+  # The impact term weighs 0.8 per N (4 x the env's default): at 0.2 per N the time term makes a
+  # harder, faster approach the better trade, and at 0.5 per N the policies, trained to the end
+  # of the decayed learning rate, touched at the baseline's impact (21-25 N) 0.5-0.8 s sooner;
+  # the force term 4 x (0.2 per N of error in contact):
   # at 1 x the policies touched at 5-6 N and held the contact force 0.8-0.9 N RMS off the set-point;
   # the approach-time term 2 x (-0.2 per step before contact): at 1 x, hovering just above the
   # workpiece for the whole episode (-28 per episode) paid about as well as touching and holding
@@ -86,5 +91,5 @@ JS10/Polishing-v0:
   policy_kwargs: "dict(log_std_init=-3.5, ortho_init=True, squash_output=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[256, 256]))"
   env_kwargs:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
-    residual_scale: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
-    reward_weights: {impact: 2.5, force: 4.0, approach_time: 2.0}
+    residual_scale: [0.025, 0.025, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
+    reward_weights: {impact: 4.0, force: 4.0, approach_time: 2.0, path: 20.0}
