@@ -2,12 +2,20 @@
 SubprocVecEnv, the controlled physics steps/s that makes (x frame_skip = 20: model update, OSC,
 mj_step and bookkeeping at 1 kHz), and its ratio to raw mj_step of the same plant, in one run.
 
-Run: python benchmarks/bench_env.py [--steps 1000] [--repeats 3] (best of the repeats).
+The machine's speed drifts by up to +-30 % within minutes, so a third measurement interleaves
+the two: rounds of 60 env steps and 1000 raw mj_steps (on a copy of the env's MjData) back to
+back; the median over the rounds of (time of an env step) / (time of a raw mj_step) is the env
+step's cost in raw mj_steps, which a drift changes much less than either rate ("cost" below), and
+"env/s at raw" = the best raw mj_step rate / that cost.
+
+Run: python benchmarks/bench_env.py [--steps 1000] [--repeats 3] [--rounds 25] (best of the
+repeats).
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
 import gymnasium as gym
@@ -59,18 +67,47 @@ def _raw_mj_step(env_id: str, steps: int) -> float:
     return rate
 
 
+def _interleaved(env_id: str, rounds: int, env_steps: int = 60, raw_steps: int = 1000) -> float:
+    """Median over ``rounds`` of (seconds per env step) / (seconds per raw mj_step), measured
+    back to back (module docstring)."""
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    m = env.unwrapped.plant.model
+    raw_data = mujoco.MjData(m)
+    mujoco.mj_copyData(raw_data, m, env.unwrapped.plant.data)
+    costs = []
+    for _ in range(rounds):
+        t = time.perf_counter()
+        for _ in range(env_steps):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            if terminated or truncated:
+                env.reset()
+        per_env_step = (time.perf_counter() - t) / env_steps
+        t = time.perf_counter()
+        for _ in range(raw_steps):
+            mujoco.mj_step(m, raw_data)
+        costs.append(per_env_step / ((time.perf_counter() - t) / raw_steps))
+    env.close()
+    return statistics.median(costs)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=25, help="rounds of the interleaved measurement")
     args = parser.parse_args()
-    print(f"{'env id':28s} {'env/s 1 proc':>12s} {'env/s 2 Subproc':>15s} {'physics/s':>10s} {'raw mj_step/s':>14s} {'ratio':>6s}")
+    header = f"{'env id':28s} {'env/s 1 proc':>12s} {'env/s 2 Subproc':>15s} {'physics/s':>10s} {'raw mj_step/s':>14s} {'ratio':>6s}"
+    print(f"{header} {'cost (mj_steps)':>15s} {'env/s at raw':>12s}")
     for env_id in js10_env.ENV_IDS:
         single = max(_single(env_id, args.steps) for _ in range(args.repeats))
         sub = max(_subproc(env_id, args.steps) for _ in range(args.repeats))
         raw = max(_raw_mj_step(env_id, 20 * args.steps) for _ in range(args.repeats))
+        cost = _interleaved(env_id, args.rounds)
         physics = 20 * single
-        print(f"{env_id:28s} {single:12.0f} {sub:15.0f} {physics:10.0f} {raw:14.0f} {physics / raw:6.2f}", flush=True)
+        row = f"{env_id:28s} {single:12.0f} {sub:15.0f} {physics:10.0f} {raw:14.0f} {physics / raw:6.2f}"
+        print(f"{row} {cost:15.1f} {raw / cost:12.0f}", flush=True)
 
 
 if __name__ == "__main__":
