@@ -368,7 +368,10 @@ class JS10Env(gym.Env):
         self._tare_with_static_tool()
         if self._workspace is not None:
             self._ws["ft_tare"][:] = self.ft_tare
-        self.ft_reading = np.zeros(6)
+        # the F/T reading; on the compiled path the workspace's, which physics_step updates at
+        # every physics step (the trace records it there)
+        self.ft_reading = self._ws["wrench"] if self._workspace is not None else np.zeros(6)
+        self.ft_reading[:] = 0.0
         self.kp = self.nominal_kp.copy()
         self.zeta = self.nominal_zeta
         self.offsets = np.zeros(6)

@@ -296,12 +296,12 @@ def test_update_compute_and_ft_into_reused_outputs_match_fresh_ones(spec: ArmSpe
 def test_fused_physics_step_equals_the_step_by_step_path_to_the_bit(task: str, kwargs: dict, gains: tuple) -> None:
     """kernels.physics_step (model terms, F/T, impact latch, eq. 4.18-4.19, OSC, bookkeeping in
     one call on the env's workspace record) gives the same episode as the env's call-by-call
-    path: observations, rewards, metrics."""
+    path: observations, rewards, metrics and the per-physics-step trace."""
     from js10_env.env import JS10Env
 
-    episodes = []
+    episodes, traces = [], []
     for fused in (True, False):
-        env = JS10Env(task=task, **kwargs)
+        env = JS10Env(task=task, record_trace=True, **kwargs)
         assert env._fused_control
         env._fused_control = fused
         obs, _ = env.reset(seed=9)
@@ -314,7 +314,11 @@ def test_fused_physics_step_equals_the_step_by_step_path_to_the_bit(task: str, k
             if terminated or truncated:
                 break
         episodes.append((np.array(observations), rewards, info["episode_metrics"]))
+        traces.append(env.trace)
     (o1, r1, m1), (o2, r2, m2) = episodes
+    assert traces[0].keys() == traces[1].keys()
+    for name in traces[0]:  # the per-physics-step trace too (F/T reading, torques, ...)
+        np.testing.assert_array_equal(traces[0][name], traces[1][name], err_msg=name)
     np.testing.assert_array_equal(o1, o2)
     assert r1 == r2
     assert m1 == pytest.approx(m2, rel=0, abs=0, nan_ok=True)

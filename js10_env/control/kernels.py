@@ -6,6 +6,10 @@
 * :func:`osc_torque`: the lean law of :meth:`OperationalSpaceController.compute
   <js10_env.control.osc.OperationalSpaceController.compute>`, Gamma = J^T F + N^T Gamma_0
   with F = Lambda F* + mu + p (eq. 3.40-3.44, 4.1, 4.3-4.4, 4.15-4.18), in one call.
+* :func:`physics_step`: the env's whole physics step of control (the two above, the F/T reading,
+  eq. 4.18-4.19's approach damping, the bookkeeping) on the record of :func:`physics_workspace`.
+* :func:`surface_contact_friction`: the pad-workpiece contacts and the pad's friction after
+  each ``mj_step``.
 
 They are the numpy code of :mod:`js10_env.model` and :mod:`js10_env.control.osc` written as
 loops over 6x6 matrices, so that one call replaces about 25 numpy calls (each ~1 us of
@@ -723,8 +727,8 @@ def approach_damping(distance: float, kd: float, threshold: float) -> float:
 
 def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
     """The env's per-physics-step arrays as one record (a structured array of length 1), so that
-    :func:`physics_step` takes them as one argument instead of about 35 (numba unboxes each
-    array argument, ~0.05-0.1 us apiece). Python works on views of its fields (``ws["q"][0]``),
+    :func:`physics_step` takes them as one argument instead of about 35 (numba unboxes every
+    array argument on every call). Python works on views of its fields (``ws["q"][0]``),
     which the kernel overwrites in place:
 
     * a :class:`~js10_env.model.ModelState`: q, qd (n,), position (3,), rotation (3, 3),
