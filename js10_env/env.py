@@ -875,7 +875,7 @@ class JS10Env(gym.Env):
         ori = self.controller.task_error(s, MotionTarget(pos, task.rotation))[0][3:] if len(task.task_axes) == 6 else np.zeros(3)
         ft = self.ft_reading
         fset = (task.force_setpoint + self.force_offset) / 10.0 if self.is_polishing else 0.0  # type: ignore[attr-defined]
-        dist = task.task_distance(self) if not isinstance(task, ObstacleCirclingTask) else self.last_clearance
+        dist = task.task_distance(self)
         # Polishing: the gap at millimetre resolution, where the approach is decided (the far gap
         # is in the position error's z); the other tasks: the distance in dm
         dist_feature = math.tanh(max(dist, 0.0) / NEAR_GAP_SCALE) if self.is_polishing else 10.0 * dist

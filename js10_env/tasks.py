@@ -418,7 +418,7 @@ class ObstacleCirclingTask(Task):
         self.min_clearance = min(self.min_clearance, env.last_clearance)  # type: ignore[attr-defined]
 
     def task_distance(self, env: object) -> float:
-        return env.obstacle_clearance()  # type: ignore[attr-defined]
+        return env.last_clearance  # type: ignore[attr-defined]  # the env computes it once per env step
 
     def reward_term_names(self) -> tuple[str, ...]:
         return (*super().reward_term_names(), "clearance")
@@ -453,6 +453,7 @@ class PolishingTask(Task):
     rebound_delay = 0.01
     """The rebound peak is the largest normal force 10-200 ms after first contact."""
     contact_force_threshold = 0.5
+
     def __init__(self, thesis_setting: bool = False, force_setpoint: float = -5.0, approach_height: float = 0.3) -> None:
         super().__init__(thesis_setting)
         if not (math.isfinite(force_setpoint) and -50.0 <= force_setpoint < 0.0):

@@ -1,4 +1,4 @@
-"""Compiled kernels (numba) of the two per-physics-step hot paths.
+"""Compiled kernels (numba) of the per-physics-step hot paths.
 
 * :func:`pack_model_state`: Pinocchio's raw outputs into the arrays of a
   :class:`~js10_env.model.ModelState`: A(q) symmetrized (``crba`` fills only the upper
