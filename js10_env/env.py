@@ -735,11 +735,11 @@ class JS10Env(gym.Env):
         """The PSPs of eq. 4.5: on every arm and tool segment, the point closest to the obstacle's
         centre. Returns the world positions, translational Jacobians and radii of those whose
         clearance is below ``within`` (Jacobians are only computed for them), the smallest
-        clearance and the fastest PSP speed among them. Uses the kinematics of the last
-        ``AnalyticModel.update`` (at ``state``)."""
+        clearance and the fastest PSP speed among them, at ``state``."""
         obstacle = self.task.obstacle  # type: ignore[attr-defined]
         center = np.asarray(obstacle.center)
         pm, pd = self.model.model, self.model.data
+        pin.computeJointJacobians(pm, pd, state.q)  # and the joints' placements
         pin.updateFramePlacements(pm, pd)
         points, jacs, radii = [], [], []
         worst, fastest = math.inf, 0.0
@@ -804,7 +804,7 @@ class JS10Env(gym.Env):
         if self._psp_kernel_args is not None:
             _, worst, fastest = self._psp_kernel(self.state, False)
         else:
-            _, _, _, worst, fastest = self._psps(self.state)  # the model's data is still at self.state
+            _, _, _, worst, fastest = self._psps(self.state)
         return worst - (3.0 * fastest * self.dt + 0.05) < self.obstacle_influence
 
     def _trace_physics_step(self, t: float, state: Any, reference: np.ndarray, out: Any) -> None:

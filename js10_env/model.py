@@ -7,6 +7,13 @@ Jacobian J (LOCAL_WORLD_ALIGNED, thesis eq. 3.9-3.11), Jdot qdot, the joint-spac
 A(q) (eq. 3.22), its inverse, b(q, qdot) (eq. 3.24) and g(q) (eq. 3.26). The operational-space
 quantities Lambda, mu, p (eq. 3.38-3.40) are computed from these in
 :mod:`js10_env.control.osc`, which never touches a simulator.
+
+Pinocchio's model is evaluated either by Pinocchio itself (``dynamics="pinocchio"``:
+``computeAllTerms`` and its accessors) or, for a serial chain of z-revolute joints such as
+the JS-10, by the compiled kernel :func:`js10_env.chain.chain_terms` on the same model's
+parameters (``dynamics="compiled"``, the default where numba is installed), which the env's
+compiled physics loop calls without going through Python. The two agree to about 1e-15
+(checked when the model is built, and by the tests).
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import TOOL_TIP_SITE, ArmSpec, write_model_file
+from js10_env.chain import ChainParameters, chain_terms
 from js10_env.control.kernels import HAVE_NUMBA, pack_model_state
 from js10_env.errors import ConfigError, InputError, ModelFileError
 
@@ -68,13 +76,20 @@ class AnalyticModel:
         frame: the operational frame, a site of the MJCF (``tool_tip``, ``flange``, ...).
         model_file: load this MJCF instead of generating one from ``spec``.
         backend: ``auto`` (numba if installed), ``numba`` or ``numpy``; the same quantities.
+        dynamics: who evaluates the model in :meth:`terms`: ``pinocchio``, ``compiled``
+            (:func:`~js10_env.chain.chain_terms` on Pinocchio's parameters; needs numba and a
+            serial chain of z-revolute joints) or ``auto`` (compiled where it applies).
     """
 
-    def __init__(self, spec: ArmSpec, frame: str = TOOL_TIP_SITE, model_file: Path | None = None, backend: str = "auto") -> None:
+    def __init__(
+        self, spec: ArmSpec, frame: str = TOOL_TIP_SITE, model_file: Path | None = None, backend: str = "auto", dynamics: str = "auto"
+    ) -> None:
         if backend not in ("auto", "numba", "numpy"):
             raise ConfigError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
         if backend == "numba" and not HAVE_NUMBA:
             raise ConfigError("backend='numba' needs numba installed (and JS10_NO_NUMBA unset)")
+        if dynamics not in ("auto", "compiled", "pinocchio"):
+            raise ConfigError(f"dynamics must be 'auto', 'compiled' or 'pinocchio', got {dynamics!r}")
         self.backend = "numba" if backend == "auto" and HAVE_NUMBA else ("numpy" if backend == "auto" else backend)
         """``numba``: :meth:`update` post-processes Pinocchio's outputs in a compiled kernel."""
         path = Path(model_file) if model_file is not None else write_model_file(spec)
@@ -91,6 +106,39 @@ class AnalyticModel:
         rows, cols = np.triu_indices(self.nv, 1)
         self._upper_flat = rows * self.nv + cols  # flat indices of the strict upper triangle
         self._lower_flat = cols * self.nv + rows  # and of its mirror image
+        self.chain: ChainParameters | None = None
+        """The chain's parameters for :func:`~js10_env.chain.chain_terms` (compiled dynamics only)."""
+        if dynamics != "pinocchio":
+            self.chain = self._compiled_chain(dynamics == "compiled")
+        self.dynamics = "compiled" if self.chain is not None else "pinocchio"
+        """Who evaluates the model in :meth:`terms`: ``compiled`` or ``pinocchio``."""
+        n = self.nv
+        self._terms_out = (np.empty((4, 4)), np.empty((6, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6))
+
+    def _compiled_chain(self, required: bool) -> ChainParameters | None:
+        """The chain for compiled dynamics, after checking the kernel against Pinocchio at a few
+        fixed states (to 1e-9 relative); None (or, if ``required``, an error naming why) where
+        it does not apply."""
+        why = ""
+        chain = ChainParameters.from_pinocchio(self.model, self.frame_id) if HAVE_NUMBA and self.backend == "numba" else None
+        if not HAVE_NUMBA or self.backend != "numba":
+            why = "needs numba and backend='numba'"
+        elif chain is None:
+            why = "needs a serial chain of z-revolute joints without joint damping or friction"
+        else:
+            n = self.nv
+            out = tuple(np.empty_like(a) for a in (np.empty((4, 4)), np.empty((6, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6)))
+            for k in range(3):
+                q, qd = np.sin(np.arange(n) * (1.3 + k) + k), np.cos(np.arange(n) * (0.7 + k)) * (1 + k)
+                reference = self._pinocchio_terms(q, qd)
+                chain_terms(q, qd, *chain.args(), *out)
+                for name, ref, got in zip(("pose", "J", "A", "nle", "g", "Jdot qdot"), reference, out, strict=True):
+                    ref = np.triu(ref) + np.triu(ref, 1).T if name == "A" else ref
+                    if np.abs(ref - got).max() > 1e-9 * max(1.0, float(np.abs(ref).max())):
+                        why = f"the compiled {name} differs from Pinocchio's at q = {q.round(3).tolist()}"
+        if why and required:
+            raise ConfigError(f"dynamics='compiled' {why}")
+        return None if why else chain
 
     def frame_id_of(self, name: str) -> int:
         """Pinocchio frame index of a site or body; raises naming the frame if unknown."""
@@ -107,7 +155,7 @@ class AnalyticModel:
                 raise InputError(f"{name} must be finite, got {value}")
 
     def update(self, q: np.ndarray, qd: np.ndarray, check: bool = True, out: ModelState | None = None) -> ModelState:
-        """All model quantities at (q, qd) for the operational frame (one pass of Pinocchio).
+        """All model quantities at (q, qd) for the operational frame (one pass of :meth:`terms`).
 
         ``out``: a state from an earlier ``update`` of this model, overwritten with the new
         quantities and returned (its arrays are reused where they can be) instead of a new state;
@@ -155,9 +203,17 @@ class AnalyticModel:
 
     def terms(self, q: np.ndarray, qd: np.ndarray) -> PinocchioTerms:
         """One pass of Pinocchio at (q, qd), unchecked: the operational frame's pose (4, 4) and
-        J (6, n), A(q)'s upper triangle (``crba`` fills only that), nle = b + g, g and Jdot qdot
-        (kinematics at qddot = 0, so the frame's classical acceleration is Jdot qdot). Pinocchio's
-        own arrays: valid until the next pass. :meth:`update` is this plus :meth:`pack`."""
+        J (6, n), A(q) (its upper triangle is what counts: ``crba`` fills only that), nle = b + g,
+        g and Jdot qdot (kinematics at qddot = 0, so the frame's classical acceleration is Jdot
+        qdot). Pinocchio's own arrays, or the compiled kernel's (:attr:`dynamics`): valid until
+        the next pass. :meth:`update` is this plus :meth:`pack`."""
+        if self.chain is not None:
+            out = self._terms_out
+            chain_terms(q, qd, *self.chain.args(), *out)
+            return out
+        return self._pinocchio_terms(q, qd)
+
+    def _pinocchio_terms(self, q: np.ndarray, qd: np.ndarray) -> PinocchioTerms:
         model, data, fid = self.model, self.data, self.frame_id
         pin.computeAllTerms(model, data, q, qd)
         pose = pin.updateFramePlacement(model, data, fid).homogeneous
@@ -193,9 +249,9 @@ class AnalyticModel:
 
         ``offset`` is the point in the frame's own coordinates. These are the Jacobians of the
         points subjected to the potential (PSPs, eq. 4.5). Call after :meth:`update` at the same q
-        (joint Jacobians are reused).
         """
         fid = self.frame_id_of(frame)
+        pin.computeJointJacobians(self.model, self.data, np.asarray(q, dtype=float))
         pin.updateFramePlacement(self.model, self.data, fid)
         placement = self.data.oMf[fid]
         jac = pin.getFrameJacobian(self.model, self.data, fid, _LWA)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from js10_env.arm import ASSETS_DIR, ArmSpec, PlantEffects, build_mjcf
+from js10_env.control import kernels
 from js10_env.errors import ConfigError, InputError, ModelFileError
 from js10_env.model import AnalyticModel
 from js10_env.plant import Plant
@@ -15,9 +16,14 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
 
 
+DYNAMICS = ["compiled", "pinocchio"] if kernels.HAVE_NUMBA else ["pinocchio"]
+
+
+@pytest.mark.parametrize("dynamics", DYNAMICS)
 @pytest.mark.parametrize("frame", ["tool_tip", "flange"])
-def test_pinocchio_matches_mujoco_on_random_states(spec: ArmSpec, frame: str) -> None:
-    am = AnalyticModel(spec, frame=frame)
+def test_pinocchio_matches_mujoco_on_random_states(spec: ArmSpec, frame: str, dynamics: str) -> None:
+    am = AnalyticModel(spec, frame=frame, dynamics=dynamics)
+    assert am.dynamics == dynamics
     plant = Plant(spec, PlantEffects.exact())
     m, d = plant.model, plant.data
     sid = m.site(frame).id
@@ -37,6 +43,34 @@ def test_pinocchio_matches_mujoco_on_random_states(spec: ArmSpec, frame: str) ->
         d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)
         assert _rel(st.gravity, d.qfrc_bias) < 1e-8
+
+
+@pytest.mark.skipif(not kernels.HAVE_NUMBA, reason="the compiled dynamics need numba")
+@pytest.mark.parametrize("frame", ["tool_tip", "flange", "link3"])
+def test_compiled_chain_equals_pinocchio_compute_all_terms(spec: ArmSpec, frame: str) -> None:
+    """js10_env.chain.chain_terms on Pinocchio's parameters gives Pinocchio's computeAllTerms
+    outputs (pose, J, A, nle, g, Jdot qdot) at random states, also for a frame on an inner
+    link (J's outer columns zero), and for a second link length d1."""
+    for arm in (spec, ArmSpec.js10(d1=0.45)):
+        fast, ref = AnalyticModel(arm, frame=frame, dynamics="compiled"), AnalyticModel(arm, frame=frame, dynamics="pinocchio")
+        for q, qd in random_states(60, seed=7):
+            got = [np.array(a) for a in fast.terms(q, qd)]
+            want = [np.array(a) for a in ref.terms(q, qd)]
+            want[2] = np.triu(want[2]) + np.triu(want[2], 1).T  # crba fills only the upper triangle
+            for name, a, b in zip(("pose", "J", "A", "nle", "g", "Jdot qdot"), got, want, strict=True):
+                assert _rel(a, b) < 1e-12, name
+            if frame == "link3":
+                assert np.all(got[1][:, 3:] == 0.0)
+        st_fast, st_ref = fast.update(q, qd), ref.update(q, qd)
+        assert _rel(st_fast.mass_matrix_inv, st_ref.mass_matrix_inv) < 1e-11
+
+
+def test_dynamics_argument_is_checked(spec: ArmSpec) -> None:
+    with pytest.raises(ConfigError, match="dynamics must be"):
+        AnalyticModel(spec, dynamics="featherstone")
+    with pytest.raises(ConfigError, match="dynamics='compiled' needs numba"):
+        AnalyticModel(spec, backend="numpy", dynamics="compiled")
+    assert AnalyticModel(spec, backend="numpy").dynamics == "pinocchio"  # auto falls back
 
 
 def test_mass_matrix_inverse_and_symmetry(model: AnalyticModel) -> None:
