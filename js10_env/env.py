@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from js10_env import sim_loop
 from js10_env.arm import ArmSpec, PlantEffects
 from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, obstacle_psp_torque, physics_step, physics_workspace
 from js10_env.control.osc import (
@@ -38,6 +39,7 @@ from js10_env.errors import ConfigError, InputError
 from js10_env.kinematics import solve_ik
 from js10_env.model import AnalyticModel, ModelState
 from js10_env.plant import Plant
+from js10_env.sim_loop import mujoco_layout, run_physics_steps, terms_record
 from js10_env.tasks import TASKS, ObstacleCirclingTask, PhysicsBatch, PolishingTask, SingularApproachTask, Task
 
 ActionMode = Literal["variable_impedance", "fixed_gains"]
@@ -141,6 +143,17 @@ class JS10Env(gym.Env):
         force_safety_limit: true contact force that ends the episode (N).
         terminate_on_collision: end the episode when the arm touches anything but the workpiece.
         record_trace: keep per-physics-step time series of the episode in :attr:`trace` (figures).
+        physics_loop: ``auto`` (default): one compiled call per policy step
+            (:func:`~js10_env.sim_loop.run_physics_steps`) where it applies, else one compiled
+            control step per physics step; ``per_step``: always the latter; ``compiled``: the
+            former or an error saying why not. The same episodes to the bit either way. The
+            compiled loop needs numba, the compiled dynamics (:attr:`AnalyticModel.dynamics
+            <js10_env.model.AnalyticModel.dynamics>`) and MuJoCo's struct layout checked
+            (:func:`~js10_env.sim_loop.mujoco_layout`); it is not used while a trace is recorded
+            or the joint-limit potential is on.
+        model_dynamics: who evaluates the analytic model: ``auto``, ``compiled`` or ``pinocchio``
+            (:class:`~js10_env.model.AnalyticModel`'s ``dynamics``; ``pinocchio`` also rules out
+            the compiled loop).
         residual_base: thesis gains (``kp``, ``damping_ratio``, ``kd_approach``, ``kd_contact``, as
             for :meth:`action_for`); then an action is a residual on that thesis action:
             ``clip(action_for(**residual_base) + residual_scale * action, -1, 1)`` (residual RL).
@@ -182,6 +195,8 @@ class JS10Env(gym.Env):
         force_safety_limit: float = 3000.0,
         terminate_on_collision: bool = True,
         record_trace: bool = False,
+        physics_loop: str = "auto",
+        model_dynamics: str = "auto",
         residual_base: dict[str, float] | None = None,
         residual_scale: float | list[float] | tuple[float, ...] = 1.0,
         reward_weights: dict[str, float] | None = None,
@@ -217,6 +232,8 @@ class JS10Env(gym.Env):
         ):
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be finite and > 0, got {value!r}")
+        if physics_loop not in ("auto", "per_step", "compiled"):
+            raise ConfigError(f"physics_loop must be 'auto', 'per_step' or 'compiled', got {physics_loop!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.task: Task = TASKS[task](thesis_setting=thesis_setting, task_dof=task_dof) if task == "FreeMotion" else TASKS[task](thesis_setting=thesis_setting)  # type: ignore[call-arg]
@@ -260,7 +277,7 @@ class JS10Env(gym.Env):
         self.plant = Plant(
             spec, effects, scene=self.task.scene_xml(), surface_friction=self.task.surface_friction(), sensors_every_step=isinstance(self.task, PolishingTask)
         )
-        self.model = AnalyticModel(spec, frame=self.task.frame)
+        self.model = AnalyticModel(spec, frame=self.task.frame, dynamics=model_dynamics)
         self.physics_dt = self.plant.timestep
         self.dt = self.physics_dt * frame_skip
         if isinstance(osc, dict):
@@ -325,6 +342,9 @@ class JS10Env(gym.Env):
         self._zero_noise = np.zeros(6)
         self._zero_noise_rows = np.zeros((self.frame_skip, 6))
         self._ft_xmat = plant.data.site_xmat[plant.ft_site] if plant.has_ft else np.eye(3).reshape(-1)
+        self._loop = self._compiled_loop(physics_loop)
+        self.physics_loop = "compiled" if self._loop is not None else "per_step"
+        """The physics loop in use (``compiled`` or ``per_step``); see the ``physics_loop`` argument."""
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
@@ -395,6 +415,57 @@ class JS10Env(gym.Env):
         obs = self._observation()
         self._last_obs = obs
         return obs, {"task": task.name}
+
+    def _compiled_loop(self, physics_loop: str) -> dict[str, Any] | None:
+        """The compiled loop's fixed inputs (:func:`~js10_env.sim_loop.run_physics_steps`), or
+        None where it does not apply (an error naming why with ``physics_loop='compiled'``)."""
+        if physics_loop == "per_step":
+            return None
+        layout = mujoco_layout() if HAVE_NUMBA else None
+        why = ""
+        if not self._fused_control or run_physics_steps is None:
+            why = "needs numba and the compiled control step"
+        elif self.model.chain is None:
+            why = f"needs the compiled dynamics (the model's dynamics are {self.model.dynamics!r})"
+        elif layout is None:
+            why = "needs MuJoCo's mjData layout, which did not check out against the bindings"
+        if why:
+            if physics_loop == "compiled":
+                raise ConfigError(f"physics_loop='compiled' {why}")
+            return None
+        plant, m, d = self.plant, self.plant.model, self.plant.data
+        ints = np.zeros(24, dtype=np.int64)
+        floats = np.zeros(6)
+        ints[sim_loop.I_STEP_FN], ints[sim_loop.I_OBJVEL_FN] = layout.mj_step, layout.mj_object_velocity
+        ints[sim_loop.I_MODEL], ints[sim_loop.I_DATA] = m._address, d._address
+        ints[sim_loop.I_OFF_NCON], ints[sim_loop.I_OFF_NL] = layout.ncon, layout.nl
+        ints[sim_loop.I_OFF_CONTACT], ints[sim_loop.I_OFF_EFC_FORCE] = layout.contact, layout.efc_force
+        ints[sim_loop.I_CONTACT_SIZE], ints[sim_loop.I_C_GEOM], ints[sim_loop.I_C_DIM] = layout.contact_size, layout.contact_geom, layout.contact_dim
+        ints[sim_loop.I_C_EFC_ADDRESS], ints[sim_loop.I_C_POS], ints[sim_loop.I_C_FRAME] = layout.contact_efc_address, layout.contact_pos, layout.contact_frame
+        ints[sim_loop.I_BAD_QACC] = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        ints[sim_loop.I_OBJ_BODY] = int(mujoco.mjtObj.mjOBJ_BODY)
+        floats[sim_loop.F_FORCE_LIMIT] = self.force_safety_limit
+        sf = plant.surface_friction
+        if sf is not None:
+            ints[sim_loop.I_FRICTION] = 1
+            ints[sim_loop.I_SURFACE_GEOM], ints[sim_loop.I_PAD_GEOM] = plant._friction_geoms
+            ints[sim_loop.I_PYRAMIDAL], ints[sim_loop.I_PAD_BODY] = int(plant._pyramidal), plant._pad_body
+            floats[sim_loop.F_MU], floats[sim_loop.F_SLIP] = sf.mu, sf.slip_velocity
+            friction = (plant._velocity, plant._pad_xipos, plant._pad_xfrc)
+        else:
+            friction = (np.zeros(6), np.zeros(3), np.zeros(6))
+        if self.obstacle_avoidance and self._psp_kernel_args is not None:
+            psp = self._psp_kernel_args
+            obstacle = self.task.obstacle  # type: ignore[attr-defined]
+            floats[sim_loop.F_OBSTACLE_RADIUS], floats[sim_loop.F_OBSTACLE_GAIN] = obstacle.radius, self.obstacle_gain
+            floats[sim_loop.F_OBSTACLE_INFLUENCE] = self.obstacle_influence
+        else:
+            nv = self.model.nv
+            psp = (np.zeros((nv, 4, 4)), np.zeros(1, dtype=np.int64), np.zeros((1, 4, 4)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1))
+        return {
+            "ints": ints, "floats": floats, "terms": terms_record(self.model.nv), "psp": psp, "friction": friction,
+            "summary": np.zeros(3), "index": np.zeros(1, dtype=np.int64),
+        }  # fmt: skip
 
     def _tare_with_static_tool(self) -> None:
         """Tare the F/T sensor: the static reading with the arm held at rest (real practice)."""
@@ -629,6 +700,10 @@ class JS10Env(gym.Env):
             ori_err = np.zeros(n_steps)
             demands = np.empty(n_steps)
         qpos, qvel, ctrl_in, update, advance = d.qpos, d.qvel, d.ctrl, model.update, plant.advance  # live views of MjData
+        if self._loop is not None and not trace and not jl_gain:  # the whole policy step in compiled calls
+            gains = (kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, flags, params)
+            done, terminated = self._run_compiled_loop(gains, target_pos, vel6, acc6, noise_rows, avoid, bad_count, normal, touch)
+            n_steps = 0  # skips the step-by-step loop below
         for i in range(n_steps):
             if fused:
                 raw = terms(qpos, qvel)
@@ -686,26 +761,11 @@ class JS10Env(gym.Env):
             advance()
             self.physics_step_count += 1
             done = i + 1
-            qv = float(qvel.dot(qvel))
-            # NaN or > 50 rad/s, or MuJoCo reset the data after a bad acceleration
-            if not (qv < 2500.0) or warnings[bad_qacc] != bad_count:
-                self.terminated_reason = "unstable_simulation"
-                terminated = True
-                done = i  # this step's outcome is not a valid measurement
-                break
-            if polishing:
-                normal[i] = self.normal_force = plant.surface_normal_force  # the pad-workpiece contacts, scanned in advance()
-            ncon = d.ncon
-            if ncon and ncon > plant.n_surface_contacts:  # contacts besides the pad on the workpiece
-                touch[i], reason = self._contact_check()
-                if reason:
-                    self.terminated_reason, terminated = reason, True
-                    break
-            if d.nl:  # a joint within JOINT_LIMIT_MARGIN of its range
-                self.terminated_reason, terminated = "joint_limit", True
-                break
-            if normal[i] > self.force_safety_limit:
-                self.terminated_reason, terminated = "force_limit", True
+            reason = self._after_physics_step(i, normal, touch, bad_count)
+            if reason:
+                self.terminated_reason, terminated = reason, True
+                if reason == "unstable_simulation":
+                    done = i  # this step's outcome is not a valid measurement
                 break
         self._control_output = out
         if fused and polishing:
@@ -730,6 +790,84 @@ class JS10Env(gym.Env):
         )
         self.last_torque = torques[done - 1].copy()
         return batch, terminated
+
+    def _run_compiled_loop(
+        self,
+        gains: tuple[np.ndarray, ...],
+        target_pos: np.ndarray,
+        vel6: np.ndarray,
+        acc6: np.ndarray,
+        noise_rows: np.ndarray,
+        avoid: bool,
+        bad_count: int,
+        normal: np.ndarray,
+        touch: np.ndarray,
+    ) -> tuple[int, bool]:
+        """The policy step's physics steps through :func:`~js10_env.sim_loop.run_physics_steps`
+        (``gains``: the controller's ``kernel_inputs``), handing the steps it stops at to
+        :meth:`_after_physics_step` (the step-by-step path's classification) and resuming after
+        them. Returns (valid steps, terminated)."""
+        loop, plant, d, view = self._loop, self.plant, self.plant.data, self._ws
+        assert loop is not None
+        ints, floats = loop["ints"], loop["floats"]
+        ints[sim_loop.I_BAD_COUNT], ints[sim_loop.I_AVOID] = bad_count, int(avoid)
+        kp, kv, omega, omega_bar, wrench_d, force_integral, flags, params = gains
+        chain = self.model.chain
+        assert chain is not None
+        psp, (velocity, com, xfrc) = loop["psp"], loop["friction"]
+        center = self._obstacle_center if avoid else floats[:3]
+        summary = plant._contact_summary if plant.surface_friction is not None else loop["summary"]
+        n_steps, start = self.frame_skip, 0
+        while start < n_steps:
+            if plant.surface_friction is not None:
+                summary[2] = plant._friction_applied
+                index_out, force_out = plant._surface_index, plant._surface_force
+            else:
+                index_out, force_out = loop["index"], loop["summary"]  # unused without friction
+            step, code = run_physics_steps(
+                ints, floats, start, n_steps, self._workspace, loop["terms"], *chain.args(), d.qpos, d.qvel, d.ctrl, d.sensordata,
+                self._ft_xmat, d.warning.number, kp, kv, omega, omega_bar, wrench_d, force_integral, flags, params, target_pos, vel6, acc6,
+                noise_rows, view["zero_null"], *psp, center, velocity, com, xfrc, summary, index_out, force_out, normal,
+            )  # fmt: skip
+            ran = step - start + (1 if code == sim_loop.NEEDS_PYTHON else 0)  # mj_steps taken
+            self.physics_step_count += ran
+            plant.after_steps(pending=bool(ints[sim_loop.I_PENDING]))
+            if code == sim_loop.LAMBDA_SINGULAR:
+                raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
+            if code == sim_loop.MASS_SINGULAR:
+                raise InputError(f"A(q) is singular at q = {self.state.q}")
+            if code == sim_loop.DONE:
+                if self.is_polishing:
+                    self.normal_force = plant.surface_normal_force
+                return n_steps, False
+            reason = self._after_physics_step(step, normal, touch, bad_count)
+            if reason:
+                self.terminated_reason = reason
+                return (step if reason == "unstable_simulation" else step + 1), True
+            start = step + 1
+        return n_steps, False
+
+    def _after_physics_step(self, i: int, normal: np.ndarray, touch: np.ndarray, bad_count: int) -> str:
+        """Classify physics step ``i`` after its ``mj_step``: the termination reason, or ""; sets
+        ``normal[i]`` (Polishing) and ``touch[i]`` (the arm touches the obstacle)."""
+        plant, d = self.plant, self.plant.data
+        qvel = d.qvel
+        qv = float(qvel.dot(qvel))
+        # NaN or > 50 rad/s, or MuJoCo reset the data after a bad acceleration
+        if not (qv < 2500.0) or d.warning.number[int(mujoco.mjtWarning.mjWARN_BADQACC)] != bad_count:
+            return "unstable_simulation"
+        if self.is_polishing:
+            normal[i] = self.normal_force = plant.surface_normal_force  # the pad-workpiece contacts, scanned in advance()
+        ncon = d.ncon
+        if ncon and ncon > plant.n_surface_contacts:  # contacts besides the pad on the workpiece
+            touch[i], reason = self._contact_check()
+            if reason:
+                return reason
+        if d.nl:  # a joint within JOINT_LIMIT_MARGIN of its range
+            return "joint_limit"
+        if normal[i] > self.force_safety_limit:
+            return "force_limit"
+        return ""
 
     def _psps(self, state: Any, within: float = math.inf) -> tuple[list[np.ndarray], list[np.ndarray], list[float], float, float]:
         """The PSPs of eq. 4.5: on every arm and tool segment, the point closest to the obstacle's

@@ -153,6 +153,21 @@ class Plant:
         if self.surface_friction is not None:
             self._update_surface_contacts()
 
+    def after_steps(self, pending: bool = False) -> None:
+        """Bring the wrapper up to date after ``mj_step`` ran outside it (the env's compiled loop,
+        :mod:`js10_env.sim_loop`, which keeps the surface contacts in this plant's arrays):
+        the contact list is stale, the surface contacts' count, force and friction flag are
+        read back, and with ``pending`` the last step's contacts are scanned here."""
+        self._pairs = None
+        if self.surface_friction is None:
+            return
+        summary = self._contact_summary
+        self.n_surface_contacts = int(summary[0])
+        self.surface_normal_force = float(summary[1])
+        self._friction_applied = summary[2] != 0.0
+        if pending:
+            self._update_surface_contacts()
+
     def contact_pairs(self) -> list[list[int]]:
         """[geom1, geom2] of each contact in ``data``, listed once per physics step (the env's
         collision check uses it)."""
