@@ -465,6 +465,7 @@ class JS10Env(gym.Env):
         return {
             "ints": ints, "floats": floats, "terms": terms_record(self.model.nv), "psp": psp, "friction": friction,
             "summary": np.zeros(3), "index": np.zeros(1, dtype=np.int64),
+            "views": (d.qpos, d.qvel, d.ctrl, d.sensordata, d.warning.number),  # MjData's, fixed in memory for its lifetime
         }  # fmt: skip
 
     def _tare_with_static_tool(self) -> None:
@@ -807,7 +808,7 @@ class JS10Env(gym.Env):
         (``gains``: the controller's ``kernel_inputs``), handing the steps it stops at to
         :meth:`_after_physics_step` (the step-by-step path's classification) and resuming after
         them. Returns (valid steps, terminated)."""
-        loop, plant, d, view = self._loop, self.plant, self.plant.data, self._ws
+        loop, plant, view = self._loop, self.plant, self._ws
         assert loop is not None
         ints, floats = loop["ints"], loop["floats"]
         ints[sim_loop.I_BAD_COUNT], ints[sim_loop.I_AVOID] = bad_count, int(avoid)
@@ -825,9 +826,9 @@ class JS10Env(gym.Env):
             else:
                 index_out, force_out = loop["index"], loop["summary"]  # unused without friction
             step, code = run_physics_steps(
-                ints, floats, start, n_steps, self._workspace, loop["terms"], *chain.args(), d.qpos, d.qvel, d.ctrl, d.sensordata,
-                self._ft_xmat, d.warning.number, kp, kv, omega, omega_bar, wrench_d, force_integral, flags, params, target_pos, vel6, acc6,
-                noise_rows, view["zero_null"], *psp, center, velocity, com, xfrc, summary, index_out, force_out, normal,
+                ints, floats, start, n_steps, self._workspace, loop["terms"], *chain.args(), *loop["views"], self._ft_xmat, kp, kv,
+                omega, omega_bar, wrench_d, force_integral, flags, params, target_pos, vel6, acc6, noise_rows, view["zero_null"],
+                *psp, center, velocity, com, xfrc, summary, index_out, force_out, normal,
             )  # fmt: skip
             ran = step - start + (1 if code == sim_loop.NEEDS_PYTHON else 0)  # mj_steps taken
             self.physics_step_count += ran
