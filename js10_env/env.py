@@ -24,7 +24,7 @@ import pinocchio as pin
 
 from js10_env import sim_loop
 from js10_env.arm import ArmSpec, PlantEffects
-from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, obstacle_psp_torque, physics_step, physics_workspace
+from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, joint_limit_null_torque, obstacle_psp_torque, physics_step, physics_workspace
 from js10_env.control.osc import (
     ControlOutput,
     ForceTarget,
@@ -149,8 +149,7 @@ class JS10Env(gym.Env):
             former or an error saying why not. The same episodes to the bit either way. The
             compiled loop needs numba, the compiled dynamics (:attr:`AnalyticModel.dynamics
             <js10_env.model.AnalyticModel.dynamics>`) and MuJoCo's struct layout checked
-            (:func:`~js10_env.sim_loop.mujoco_layout`); it is not used while a trace is recorded
-            or the joint-limit potential is on.
+            (:func:`~js10_env.sim_loop.mujoco_layout`); it is not used while a trace is recorded.
         model_dynamics: who evaluates the analytic model: ``auto``, ``compiled`` or ``pinocchio``
             (:class:`~js10_env.model.AnalyticModel`'s ``dynamics``; ``pinocchio`` also rules out
             the compiled loop).
@@ -435,7 +434,7 @@ class JS10Env(gym.Env):
             return None
         plant, m, d = self.plant, self.plant.model, self.plant.data
         ints = np.zeros(24, dtype=np.int64)
-        floats = np.zeros(6)
+        floats = np.zeros(8)
         ints[sim_loop.I_STEP_FN], ints[sim_loop.I_OBJVEL_FN] = layout.mj_step, layout.mj_object_velocity
         ints[sim_loop.I_MODEL], ints[sim_loop.I_DATA] = m._address, d._address
         ints[sim_loop.I_OFF_NCON], ints[sim_loop.I_OFF_NL] = layout.ncon, layout.nl
@@ -701,7 +700,7 @@ class JS10Env(gym.Env):
             ori_err = np.zeros(n_steps)
             demands = np.empty(n_steps)
         qpos, qvel, ctrl_in, update, advance = d.qpos, d.qvel, d.ctrl, model.update, plant.advance  # live views of MjData
-        if self._loop is not None and not trace and not jl_gain:  # the whole policy step in compiled calls
+        if self._loop is not None and not trace:  # the whole policy step in compiled calls
             gains = (kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, flags, params)
             done, terminated = self._run_compiled_loop(gains, target_pos, vel6, acc6, noise_rows, avoid, bad_count, normal, touch)
             n_steps = 0  # skips the step-by-step loop below
@@ -714,7 +713,7 @@ class JS10Env(gym.Env):
                     if avoid:
                         null_torque = self._obstacle_torque(state)
                     if jl_gain:
-                        jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                        jl = joint_limit_null_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
                         null_torque = jl if not avoid else null_torque + jl
                 status = physics_step(
                     ws, *raw, qpos, qvel, ctrl_in, sensordata, ft_xmat, kp_k, kv_k, omega, omega_bar, wrench_d, force_integral,
@@ -742,7 +741,8 @@ class JS10Env(gym.Env):
                 if avoid:
                     null_torque = self._obstacle_torque(state)
                 if jl_gain:
-                    jl = joint_limit_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                    jl_torque = joint_limit_null_torque if HAVE_NUMBA else joint_limit_torque
+                    jl = jl_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
                     null_torque = jl if null_torque is None else null_torque + jl
                 out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt, out)
                 if HAVE_NUMBA:
@@ -812,6 +812,7 @@ class JS10Env(gym.Env):
         assert loop is not None
         ints, floats = loop["ints"], loop["floats"]
         ints[sim_loop.I_BAD_COUNT], ints[sim_loop.I_AVOID] = bad_count, int(avoid)
+        floats[sim_loop.F_JL_GAIN], floats[sim_loop.F_JL_MARGIN] = self.joint_limit_gain, self.joint_limit_margin
         kp, kv, omega, omega_bar, wrench_d, force_integral, flags, params = gains
         chain = self.model.chain
         assert chain is not None
@@ -828,7 +829,7 @@ class JS10Env(gym.Env):
             step, code = run_physics_steps(
                 ints, floats, start, n_steps, self._workspace, loop["terms"], *chain.args(), *loop["views"], self._ft_xmat, kp, kv,
                 omega, omega_bar, wrench_d, force_integral, flags, params, target_pos, vel6, acc6, noise_rows, view["zero_null"],
-                *psp, center, velocity, com, xfrc, summary, index_out, force_out, normal,
+                *psp, center, self._q_lower, self._q_upper, velocity, com, xfrc, summary, index_out, force_out, normal,
             )  # fmt: skip
             ran = step - start + (1 if code == sim_loop.NEEDS_PYTHON else 0)  # mj_steps taken
             self.physics_step_count += ran

@@ -2,7 +2,7 @@
 
 :func:`run_physics_steps` runs the ``frame_skip`` physics steps of one policy step without
 returning to Python: at each one the analytic model (:func:`js10_env.chain.chain_terms`), the
-null-space torque of the obstacle's potential (eq. 4.5-4.7), the env's control step
+null-space torque of the obstacle's potential (eq. 4.5-4.7), the null-space joint-limit potential, the env's control step
 (:func:`js10_env.control.kernels.physics_step`: F/T reading, eq. 4.18-4.19, the OSC, the
 records), ``mj_step`` itself and the pad's contacts and friction
 (:func:`js10_env.control.kernels.surface_contact_friction`). It is the same arithmetic, in the
@@ -34,7 +34,15 @@ import mujoco
 import numpy as np
 
 from js10_env.chain import chain_terms
-from js10_env.control.kernels import HAVE_NUMBA, _jit, obstacle_psp_torque, pack_model_state, physics_step, surface_contact_friction
+from js10_env.control.kernels import (
+    HAVE_NUMBA,
+    _jit,
+    joint_limit_null_torque,
+    obstacle_psp_torque,
+    pack_model_state,
+    physics_step,
+    surface_contact_friction,
+)
 
 DONE = 0
 """All requested physics steps ran."""
@@ -53,7 +61,7 @@ NEEDS_PYTHON = 3
     I_PAD_GEOM, I_PYRAMIDAL, I_PAD_BODY, I_OBJ_BODY, I_BAD_QACC, I_BAD_COUNT, I_AVOID, I_PENDING,
 ) = range(24)  # fmt: skip
 # rows of its float64 configuration
-F_MU, F_SLIP, F_FORCE_LIMIT, F_OBSTACLE_RADIUS, F_OBSTACLE_GAIN, F_OBSTACLE_INFLUENCE = range(6)
+F_MU, F_SLIP, F_FORCE_LIMIT, F_OBSTACLE_RADIUS, F_OBSTACLE_GAIN, F_OBSTACLE_INFLUENCE, F_JL_GAIN, F_JL_MARGIN = range(8)
 
 
 @dataclass(frozen=True)
@@ -319,6 +327,8 @@ if HAVE_NUMBA:
         psp_ends: np.ndarray,
         psp_radii: np.ndarray,
         obstacle_center: np.ndarray,
+        q_lower: np.ndarray,
+        q_upper: np.ndarray,
         velocity: np.ndarray,
         com: np.ndarray,
         xfrc: np.ndarray,
@@ -338,27 +348,33 @@ if HAVE_NUMBA:
         fields = carray(_i32_ptr(data), (ints[I_OFF_NL] // 4 + 1,))
         off_ncon, off_nl = ints[I_OFF_NCON] // 4, ints[I_OFF_NL] // 4
         friction, avoid = ints[I_FRICTION] != 0, ints[I_AVOID] != 0
+        jl_gain, jl_margin = floats[F_JL_GAIN], floats[F_JL_MARGIN]
+        null_from_state = avoid or jl_gain != 0.0
         bad, bad_count, force_limit = ints[I_BAD_QACC], ints[I_BAD_COUNT], floats[F_FORCE_LIMIT]
         ints[I_PENDING] = 0
         for i in range(start, stop):
             chain_terms(qpos, qvel, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav, jdq)
             null_torque = zero_null
-            if avoid:
+            if null_from_state:  # the null-space torques computed from the packed state
                 ok = pack_model_state(
                     qpos, qvel, pose, jac, mass, nle, grav, jdq, w.position, w.rotation, w.twist, w.jacobian,
                     w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd,
                 )  # fmt: skip
                 if not ok:
                     return i, MASS_SINGULAR
-                null_torque = obstacle_psp_torque(
-                    w.q, w.qd, psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
-                    obstacle_center, floats[F_OBSTACLE_RADIUS], floats[F_OBSTACLE_GAIN], floats[F_OBSTACLE_INFLUENCE], 1e-3,
-                    w.mass_matrix_inv, True,
-                )[0]  # fmt: skip
+                if avoid:
+                    null_torque = obstacle_psp_torque(
+                        w.q, w.qd, psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
+                        obstacle_center, floats[F_OBSTACLE_RADIUS], floats[F_OBSTACLE_GAIN], floats[F_OBSTACLE_INFLUENCE], 1e-3,
+                        w.mass_matrix_inv, True,
+                    )[0]  # fmt: skip
+                if jl_gain != 0.0:
+                    jl = joint_limit_null_torque(w.q, w.mass_matrix, q_lower, q_upper, jl_gain, jl_margin)
+                    null_torque = jl if not avoid else null_torque + jl
             status = physics_step(
                 ws, pose, jac, mass, nle, grav, jdq, qpos, qvel, ctrl, sensordata, ft_xmat, kp, kv, omega, omega_bar,
                 wrench_desired, force_integral, flags, params, target_positions, target_velocities, target_accelerations,
-                ft_noise, null_torque, i, not avoid,
+                ft_noise, null_torque, i, not null_from_state,
             )  # fmt: skip
             if status != 0:
                 return i, status

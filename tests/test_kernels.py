@@ -335,3 +335,22 @@ def test_kernel_inputs_need_the_compiled_law() -> None:
         fast = OperationalSpaceController(OSCConfig(task_axes=(0, 1, 2)), backend="numba")
         kp, kv, omega, omega_bar, wrench_d, integral, flags, params = fast.kernel_inputs(None, 0.001)
         assert flags[0] == 0 and omega.shape == (3, 3) and kp.shape == (3,)
+
+
+@pytest.mark.skipif(not kernels.HAVE_NUMBA, reason="compiled kernel")
+def test_joint_limit_kernel_equals_the_numpy_potential(spec: ArmSpec) -> None:
+    from js10_env.control.osc import joint_limit_torque
+
+    model = AnalyticModel(spec)
+    lower, upper = np.array(model.model.lowerPositionLimit), np.array(model.model.upperPositionLimit)
+    rng = np.random.default_rng(3)
+    acting = 0
+    for _ in range(50):
+        q = rng.uniform(lower, upper)
+        mass = model.update(q, np.zeros(6)).mass_matrix
+        for gain, margin in ((0.0, 0.4), (200.0, 0.4), (50.0, 1.5)):
+            want = joint_limit_torque(q, mass, lower, upper, gain, margin)
+            got = kernels.joint_limit_null_torque(q, mass, lower, upper, gain, margin)
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+            acting += bool(np.any(want != 0))
+    assert acting > 20  # the potential acted in many of the cases

@@ -84,6 +84,8 @@ def test_mujoco_layout_reads_what_the_bindings_read() -> None:
         ({"task": "SingularApproach"}, "random"),
         ({"task": "ObstacleCircling"}, "random"),  # the obstacle's potential inside the loop
         ({"task": "ObstacleCircling", "thesis_setting": True}, "thesis"),
+        ({"task": "ObstacleCircling", "obstacle_gain": 1e-2, "joint_limit_gain": 200.0}, "random"),  # the trained policies' setting
+        ({"task": "SingularApproach", "joint_limit_gain": 200.0, "joint_limit_margin": 1.5}, "random"),  # the potential acting
         ({"task": "Polishing"}, "random"),  # contact, friction, F/T noise, the impact latch
         ({"task": "Polishing", "thesis_setting": True}, "thesis"),
     ],

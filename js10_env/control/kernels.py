@@ -717,6 +717,29 @@ def apply_and_record(
 
 
 @_jit
+def joint_limit_null_torque(q: np.ndarray, mass: np.ndarray, lower: np.ndarray, upper: np.ndarray, gain: float, margin: float) -> np.ndarray:
+    """Gamma_jl = -A(q) grad V_jl of :func:`~js10_env.control.osc.joint_limit_torque` (which
+    checks its arguments), compiled: zero unless a joint is within ``margin`` of a limit."""
+    n = q.shape[0]
+    out = np.zeros(n)
+    near = False
+    for i in range(n):
+        if q[i] - lower[i] < margin or upper[i] - q[i] < margin:
+            near = True
+    if gain == 0.0 or not near:
+        return out
+    grad = np.empty(n)
+    for i in range(n):
+        grad[i] = gain * (max(margin - (upper[i] - q[i]), 0.0) - max(margin - (q[i] - lower[i]), 0.0))
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += mass[i, j] * grad[j]
+        out[i] = -acc
+    return out
+
+
+@_jit
 def approach_damping(distance: float, kd: float, threshold: float) -> float:
     """Eq. 4.19 (linear profile): Kd (1 - eps/eps_th) inside the threshold, 0 outside; as
     :func:`~js10_env.control.osc.approach_damping_gain`, which checks its arguments."""
