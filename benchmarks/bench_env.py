@@ -9,12 +9,14 @@ step's cost in raw mj_steps, which a drift changes much less than either rate ("
 "env/s at raw" = the best raw mj_step rate / that cost.
 
 Run: python benchmarks/bench_env.py [--steps 1000] [--repeats 3] [--rounds 25] (best of the
-repeats).
+repeats) [--env ID ...] [--env-kwargs JSON] (e.g. '{"physics_loop": "per_step"}' for the
+one-compiled-call-per-physics-step path, or another task setting).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
 
@@ -24,9 +26,12 @@ import numpy as np
 
 import js10_env
 
+ENV_KWARGS: dict = {}
+"""Keyword arguments for every env made here (``--env-kwargs``)."""
+
 
 def _single(env_id: str, steps: int) -> float:
-    env = gym.make(env_id)
+    env = gym.make(env_id, **ENV_KWARGS)
     env.reset(seed=0)
     env.action_space.seed(0)
     t = time.perf_counter()
@@ -43,7 +48,7 @@ def _subproc(env_id: str, steps: int) -> float:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    venv = make_vec_env(env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    venv = make_vec_env(env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, env_kwargs=ENV_KWARGS)
     venv.reset()
     rng = np.random.default_rng(0)
     shape = (2, *venv.action_space.shape)
@@ -56,7 +61,7 @@ def _subproc(env_id: str, steps: int) -> float:
 
 
 def _raw_mj_step(env_id: str, steps: int) -> float:
-    env = gym.make(env_id)
+    env = gym.make(env_id, **ENV_KWARGS)
     env.reset(seed=0)
     m, d = env.unwrapped.plant.model, env.unwrapped.plant.data
     t = time.perf_counter()
@@ -70,7 +75,7 @@ def _raw_mj_step(env_id: str, steps: int) -> float:
 def _interleaved(env_id: str, rounds: int, env_steps: int = 60, raw_steps: int = 1000) -> float:
     """Median over ``rounds`` of (seconds per env step) / (seconds per raw mj_step), measured
     back to back (module docstring)."""
-    env = gym.make(env_id)
+    env = gym.make(env_id, **ENV_KWARGS)
     env.reset(seed=0)
     env.action_space.seed(0)
     m = env.unwrapped.plant.model
@@ -97,10 +102,13 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--rounds", type=int, default=25, help="rounds of the interleaved measurement")
+    parser.add_argument("--env", action="append", choices=list(js10_env.ENV_IDS), help="only this env id (repeatable)")
+    parser.add_argument("--env-kwargs", default="{}", help='JSON of env kwargs, e.g. \'{"physics_loop": "per_step"}\'')
     args = parser.parse_args()
+    ENV_KWARGS.update(json.loads(args.env_kwargs))
     header = f"{'env id':28s} {'env/s 1 proc':>12s} {'env/s 2 Subproc':>15s} {'physics/s':>10s} {'raw mj_step/s':>14s} {'ratio':>6s}"
     print(f"{header} {'cost (mj_steps)':>15s} {'env/s at raw':>12s}")
-    for env_id in js10_env.ENV_IDS:
+    for env_id in args.env or js10_env.ENV_IDS:
         single = max(_single(env_id, args.steps) for _ in range(args.repeats))
         sub = max(_subproc(env_id, args.steps) for _ in range(args.repeats))
         raw = max(_raw_mj_step(env_id, 20 * args.steps) for _ in range(args.repeats))
