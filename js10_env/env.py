@@ -24,7 +24,15 @@ import pinocchio as pin
 
 from js10_env import sim_loop
 from js10_env.arm import ArmSpec, PlantEffects
-from js10_env.control.kernels import HAVE_NUMBA, apply_and_record, joint_limit_null_torque, obstacle_psp_torque, physics_step, physics_workspace
+from js10_env.control.kernels import (
+    HAVE_NUMBA,
+    apply_and_record,
+    joint_limit_null_torque,
+    obstacle_psp_torque,
+    physics_step,
+    physics_workspace,
+    policy_step_records,
+)
 from js10_env.control.osc import (
     ControlOutput,
     ForceTarget,
@@ -34,6 +42,7 @@ from js10_env.control.osc import (
     approach_damping_gain,
     joint_limit_torque,
     obstacle_avoidance_torque,
+    orientation_error_axis_angle,
 )
 from js10_env.errors import ConfigError, InputError
 from js10_env.kinematics import solve_ik
@@ -45,10 +54,11 @@ from js10_env.tasks import TASKS, ObstacleCirclingTask, PhysicsBatch, PolishingT
 ActionMode = Literal["variable_impedance", "fixed_gains"]
 
 OBS_SIZE = 53
-#: Observation layout: name -> (start, stop). Scales in the README.
 NEAR_GAP_SCALE = 0.01
 """Polishing's observation 48 is tanh(gap / NEAR_GAP_SCALE): 0 at contact, 0.29 at 3 mm, 1 beyond 3 cm."""
+_BAD_QACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
+#: Observation layout: name -> (start, stop). Scales in the README.
 OBS_LAYOUT: dict[str, tuple[int, int]] = {
     "q_over_pi": (0, 6),
     "qd_over_3": (6, 12),
@@ -276,6 +286,7 @@ class JS10Env(gym.Env):
         self.plant = Plant(
             spec, effects, scene=self.task.scene_xml(), surface_friction=self.task.surface_friction(), sensors_every_step=isinstance(self.task, PolishingTask)
         )
+        self._warning_counts = self.plant.data.warning.number  # MuJoCo's warning counters (a live view)
         self.model = AnalyticModel(spec, frame=self.task.frame, dynamics=model_dynamics)
         self.physics_dt = self.plant.timestep
         self.dt = self.physics_dt * frame_skip
@@ -349,6 +360,8 @@ class JS10Env(gym.Env):
         self._ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
         self._has_ft_noise = bool(self._ft_noise.any())
         self._offset_scale = np.array([max_position_offset if ax < 3 else max_rotation_offset for ax in self.task.motion_axes])
+        self._motion_axes = np.array(self.task.motion_axes, dtype=np.intp)
+        self._eye3 = np.eye(3)  # the Polishing force target's task frame (never written)
         self._fromto = np.zeros(6)
         self.record_trace = record_trace
         self._trace: dict[str, list[Any]] = {}
@@ -441,7 +454,7 @@ class JS10Env(gym.Env):
         ints[sim_loop.I_OFF_CONTACT], ints[sim_loop.I_OFF_EFC_FORCE] = layout.contact, layout.efc_force
         ints[sim_loop.I_CONTACT_SIZE], ints[sim_loop.I_C_GEOM], ints[sim_loop.I_C_DIM] = layout.contact_size, layout.contact_geom, layout.contact_dim
         ints[sim_loop.I_C_EFC_ADDRESS], ints[sim_loop.I_C_POS], ints[sim_loop.I_C_FRAME] = layout.contact_efc_address, layout.contact_pos, layout.contact_frame
-        ints[sim_loop.I_BAD_QACC] = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        ints[sim_loop.I_BAD_QACC] = _BAD_QACC
         ints[sim_loop.I_OBJ_BODY] = int(mujoco.mjtObj.mjOBJ_BODY)
         floats[sim_loop.F_FORCE_LIMIT] = self.force_safety_limit
         sf = plant.surface_friction
@@ -464,7 +477,7 @@ class JS10Env(gym.Env):
         return {
             "ints": ints, "floats": floats, "terms": terms_record(self.model.nv), "psp": psp, "friction": friction,
             "summary": np.zeros(3), "index": np.zeros(1, dtype=np.int64),
-            "views": (d.qpos, d.qvel, d.ctrl, d.sensordata, d.warning.number),  # MjData's, fixed in memory for its lifetime
+            "views": (d.qpos, d.qvel, d.ctrl, d.sensordata, self._warning_counts),  # MjData's, fixed in memory for its lifetime
         }  # fmt: skip
 
     def _tare_with_static_tool(self) -> None:
@@ -485,9 +498,9 @@ class JS10Env(gym.Env):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a}")
-        a = np.clip(a, -1.0, 1.0)
+        a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's values, at a third of its overhead
         if self._residual_action is not None:
             a = np.clip(self._residual_action + self.residual_scale * a, -1.0, 1.0)
         self._apply_action(a)
@@ -517,7 +530,7 @@ class JS10Env(gym.Env):
             terms = {"instability": -10.0}
         else:
             obs = self._observation()
-            if not np.all(np.isfinite(obs)):
+            if not np.isfinite(obs).all():
                 self.terminated_reason, terminated, unstable = "unstable_simulation", True, True
                 obs = self._last_obs.copy()
                 terms = {"instability": -10.0}
@@ -582,7 +595,7 @@ class JS10Env(gym.Env):
         """Decode the action (README, "Actions"); held for the next ``frame_skip`` physics steps."""
         task = self.task
         k = self.n_offsets
-        axes = list(task.motion_axes)
+        axes = self._motion_axes
         self.offsets = np.zeros(6)
         self.offsets[axes] = a[:k] * self._offset_scale
         rotation_offset = self.offsets[3:]
@@ -593,7 +606,8 @@ class JS10Env(gym.Env):
             kp[axes] = np.exp(lo + (a[k : 2 * k] + 1.0) * 0.5 * (hi - lo))
             zlo, zhi = self.zeta_range
             zeta = zlo + (a[2 * k] + 1.0) * 0.5 * (zhi - zlo)
-            self.controller.set_gains(kp, np.full(6, zeta))
+            # within the bounds by construction (a is finite and clipped to [-1, 1])
+            self.controller.set_gains(kp, np.full(6, zeta), check=False)
             if self.is_polishing:
                 self.force_offset = float(a[2 * k + 1]) * self.max_force_offset
                 self.kd_approach = (float(a[2 * k + 2]) + 1.0) * 0.5 * self.kd_max
@@ -602,7 +616,7 @@ class JS10Env(gym.Env):
                 self.threshold_now = math.exp(tlo + (float(a[2 * k + 4]) + 1.0) * 0.5 * (thi - tlo))
         if self.is_polishing:
             fz = self.task.force_setpoint + self.force_offset  # type: ignore[attr-defined]
-            self.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
+            self.force_target = ForceTarget(self._eye3, (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
 
     def _tabulate_references(self) -> None:
         """The task's reference at every physics step of the episode and the observation's
@@ -670,9 +684,7 @@ class JS10Env(gym.Env):
         jl_gain, jl_margin = self.joint_limit_gain, self.joint_limit_margin
         jl_lower, jl_upper = self._q_lower, self._q_upper
         limit, neg_limit = plant.torque_limit, -plant.torque_limit
-        warnings = d.warning.number  # a live view of MuJoCo's warning counters
-        bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
-        bad_count = int(warnings[bad_qacc])
+        bad_count = int(self._warning_counts[_BAD_QACC])
         normal = np.zeros(n_steps)
         touch = np.zeros(n_steps, dtype=bool)
         trace = self.record_trace
@@ -774,16 +786,22 @@ class JS10Env(gym.Env):
         self.time = self.physics_step_count * dt
         if done == 0:
             return None, terminated
-        pos_diff = positions[:done] - ref_pos[:done]
-        if polishing:
-            pos_diff = pos_diff[:, :2]
-        scaled = torques[:done] / limit
+        if HAVE_NUMBA:
+            position_error, effort, peak_torque = policy_step_records(positions, ref_pos, torques, limit, polishing, done)
+        else:
+            pos_diff = positions[:done] - ref_pos[:done]
+            if polishing:
+                pos_diff = pos_diff[:, :2]
+            scaled = torques[:done] / limit
+            position_error = np.sqrt(np.einsum("ij,ij->i", pos_diff, pos_diff))
+            effort = np.einsum("ij,ij->i", scaled, scaled)
+            peak_torque = np.abs(torques[:done]).max(axis=1)
         batch = PhysicsBatch(
             time=times[:done] + dt,
-            position_error=np.sqrt(np.einsum("ij,ij->i", pos_diff, pos_diff)),
+            position_error=position_error,
             orientation_error=ori_err[:done].copy(),  # copies: the fused path's rows are reused
-            effort=np.einsum("ij,ij->i", scaled, scaled),
-            peak_torque=np.abs(torques[:done]).max(axis=1),
+            effort=effort,
+            peak_torque=peak_torque,
             torque_demand=demands[:done].copy(),
             speed=speeds[:done].copy(),
             normal_force=normal[:done],
@@ -856,7 +874,7 @@ class JS10Env(gym.Env):
         qvel = d.qvel
         qv = float(qvel.dot(qvel))
         # NaN or > 50 rad/s, or MuJoCo reset the data after a bad acceleration
-        if not (qv < 2500.0) or d.warning.number[int(mujoco.mjtWarning.mjWARN_BADQACC)] != bad_count:
+        if not (qv < 2500.0) or self._warning_counts[_BAD_QACC] != bad_count:
             return "unstable_simulation"
         if self.is_polishing:
             normal[i] = self.normal_force = plant.surface_normal_force  # the pad-workpiece contacts, scanned in advance()
@@ -1012,7 +1030,12 @@ class JS10Env(gym.Env):
         pos, ahead1, ahead2 = refs[0], refs[1], refs[2]
         rot = s.rotation
         err = s.position - pos
-        ori = self.controller.task_error(s, MotionTarget(pos, task.rotation))[0][3:] if len(task.task_axes) == 6 else np.zeros(3)
+        if len(task.task_axes) != 6:
+            ori = np.zeros(3)
+        elif self.controller.config.orientation_error == "axis_angle":  # task_error's, without building a target
+            ori = orientation_error_axis_angle(s.rotation, task.rotation)
+        else:
+            ori = self.controller.task_error(s, MotionTarget(pos, task.rotation))[0][3:]
         ft = self.ft_reading
         fset = (task.force_setpoint + self.force_offset) / 10.0 if self.is_polishing else 0.0  # type: ignore[attr-defined]
         dist = task.task_distance(self)

@@ -354,3 +354,18 @@ def test_joint_limit_kernel_equals_the_numpy_potential(spec: ArmSpec) -> None:
             np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
             acting += bool(np.any(want != 0))
     assert acting > 20  # the potential acted in many of the cases
+
+
+@pytest.mark.skipif(not kernels.HAVE_NUMBA, reason="compiled kernel")
+@pytest.mark.parametrize("in_plane", [False, True])
+def test_policy_step_records_equal_the_numpy_batch(in_plane: bool) -> None:
+    rng = np.random.default_rng(4)
+    positions, reference = rng.normal(0, 0.3, (20, 3)), rng.normal(0, 0.3, (20, 3))
+    torques, limit = rng.normal(0, 200.0, (20, 6)), np.array([400.0, 400.0, 200.0, 60.0, 60.0, 40.0])
+    done = 17
+    error, effort, peak = kernels.policy_step_records(positions, reference, torques, limit, in_plane, done)
+    diff = (positions - reference)[:done, : 2 if in_plane else 3]
+    np.testing.assert_allclose(error, np.sqrt(np.einsum("ij,ij->i", diff, diff)), rtol=1e-15)
+    scaled = torques[:done] / limit
+    np.testing.assert_allclose(effort, np.einsum("ij,ij->i", scaled, scaled), rtol=1e-15)
+    np.testing.assert_array_equal(peak, np.abs(torques[:done]).max(axis=1))

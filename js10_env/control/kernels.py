@@ -717,6 +717,34 @@ def apply_and_record(
 
 
 @_jit
+def policy_step_records(
+    positions: np.ndarray, reference: np.ndarray, torques: np.ndarray, limit: np.ndarray, in_plane: bool, done: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per physics step of a policy step, the first ``done`` rows: the position error |x - x_ref|
+    (in the x-y plane with ``in_plane``), the effort sum_i (tau_i / tau_max_i)^2 and the peak
+    |tau_i| (the env's :class:`~js10_env.tasks.PhysicsBatch` fields)."""
+    error = np.empty(done)
+    effort = np.empty(done)
+    peak = np.empty(done)
+    axes = 2 if in_plane else 3
+    for i in range(done):
+        acc = 0.0
+        for a in range(axes):
+            diff = positions[i, a] - reference[i, a]
+            acc += diff * diff
+        error[i] = math.sqrt(acc)
+        acc = 0.0
+        top = 0.0
+        for j in range(torques.shape[1]):
+            scaled = torques[i, j] / limit[j]
+            acc += scaled * scaled
+            top = max(top, abs(torques[i, j]))
+        effort[i] = acc
+        peak[i] = top
+    return error, effort, peak
+
+
+@_jit
 def joint_limit_null_torque(q: np.ndarray, mass: np.ndarray, lower: np.ndarray, upper: np.ndarray, gain: float, margin: float) -> np.ndarray:
     """Gamma_jl = -A(q) grad V_jl of :func:`~js10_env.control.osc.joint_limit_torque` (which
     checks its arguments), compiled: zero unless a joint is within ``margin`` of a limit."""

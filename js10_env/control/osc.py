@@ -487,10 +487,15 @@ class OperationalSpaceController:
         """Clear the force integrator (call at episode start)."""
         self.force_integral[:] = 0.0
 
-    def set_gains(self, kp: np.ndarray, damping_ratio: np.ndarray) -> None:
-        """Variable impedance: new k_p (6,) and damping ratios (6,), checked."""
-        self.kp = _per_axis("kp", kp, 0.0, 1e5)
-        zeta = _per_axis("damping_ratio", damping_ratio, 0.0, 10.0)
+    def set_gains(self, kp: np.ndarray, damping_ratio: np.ndarray, check: bool = True) -> None:
+        """Variable impedance: new k_p (6,) and damping ratios (6,), checked (``check=False``:
+        the caller guarantees 6 finite values each within the bounds, e.g. the env's decoded
+        action, and hands over the arrays)."""
+        if check:
+            self.kp = _per_axis("kp", kp, 0.0, 1e5)
+            zeta = _per_axis("damping_ratio", damping_ratio, 0.0, 10.0)
+        else:
+            self.kp, zeta = kp, damping_ratio
         self.kv = 2.0 * zeta * np.sqrt(self.kp)
         self._set_axis_gains()
 
