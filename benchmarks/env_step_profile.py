@@ -1,0 +1,111 @@
+"""Where an env step's time goes, per task: the compiled physics loop
+(``sim_loop.run_physics_steps``) per physics step against ``mj_step`` alone on a copy of the
+same state, and the per-policy-step Python around the loop (the env's methods, each timed by a
+wrapper: action decoding, observation, F/T reading, the task's metric records, ...).
+
+Random actions, ``--episodes`` whole episodes per task from seeds 0, 1, ... (resets and one
+warm-up step not timed).
+Timings drift with the machine (see ``bench_env.py``); the split between the parts is what this
+is for. Run: python benchmarks/env_step_profile.py [--episodes 4] [--task Polishing ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+
+import js10_env.env as env_module
+from js10_env.env import JS10Env
+from js10_env.tasks import TASKS
+
+WRAPPED = ("_apply_action", "_physics_references", "_physics_steps", "_observation", "_read_ft", "obstacle_clearance", "_obstacle_near")
+
+
+def profile(task: str, episodes: int) -> None:
+    env = JS10Env(task=task)
+    if env.physics_loop != "compiled":
+        print(f"{task}: the compiled loop is not available here ({env.physics_loop}); nothing to split")
+        return
+    spent: dict[str, float] = collections.defaultdict(float)
+
+    def wrap(obj: Any, name: str, label: str) -> None:
+        inner = getattr(obj, name)
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t = time.perf_counter()
+            result = inner(*args, **kwargs)
+            spent[label] += time.perf_counter() - t
+            return result
+
+        setattr(obj, name, timed)
+
+    env.reset(seed=episodes)  # warm-up, not timed: loads the compiled kernels
+    env.step(env.action_space.sample())
+    for name in WRAPPED:
+        wrap(env, name, name)
+    for name in ("record", "reward_terms", "policy_update"):
+        if hasattr(env.task, name):
+            wrap(env.task, name, f"task.{name}")
+    loop = env_module.run_physics_steps
+    physics_steps = [0]
+
+    def timed_loop(*args: Any) -> Any:
+        t = time.perf_counter()
+        result = loop(*args)
+        spent["run_physics_steps"] += time.perf_counter() - t
+        physics_steps[0] += result[0] - args[2] + (1 if result[1] != 0 else 0)
+        return result
+
+    env_module.run_physics_steps = timed_loop
+    rng = np.random.default_rng(0)
+    steps, total, raw = 0, 0.0, []
+    try:
+        for episode in range(episodes):
+            env.reset(seed=episode)
+            while True:
+                action = rng.uniform(-1.0, 1.0, env.action_space.shape)
+                t = time.perf_counter()
+                _, _, terminated, truncated, _ = env.step(action)
+                total += time.perf_counter() - t
+                steps += 1
+                if steps % 25 == 0:  # mj_step alone on a copy of this state, 200 steps
+                    m = env.plant.model
+                    copy = mujoco.MjData(m)
+                    mujoco.mj_copyData(copy, m, env.plant.data)
+                    t = time.perf_counter()
+                    for _ in range(200):
+                        mujoco.mj_step(m, copy)
+                    raw.append((time.perf_counter() - t) / 200)
+                if terminated or truncated:
+                    break
+    finally:
+        env_module.run_physics_steps = loop
+    us = 1e6 / steps
+    per_physics = spent["run_physics_steps"] / max(physics_steps[0], 1) * 1e6
+    outside = total * us - spent["run_physics_steps"] * us
+    print(f"{task}: {steps} env steps, {total * us:.0f} us each ({1e6 / (total * us):.0f} env steps/s)")
+    alone = np.median(raw) * 1e6
+    print(f"  compiled loop {spent['run_physics_steps'] * us:.0f} us: {per_physics:.2f} us per physics step; mj_step alone {alone:.2f} us (median)")
+    print(f"  outside the loop {outside:.0f} us, of which:")
+    for name, seconds in sorted(spent.items(), key=lambda item: -item[1]):
+        if name not in ("run_physics_steps", "_physics_steps"):
+            print(f"    {name:22s} {seconds * us:6.1f} us")
+    print(f"    {'_physics_steps, rest':22s} {(spent['_physics_steps'] - spent['run_physics_steps']) * us:6.1f} us")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--episodes", type=int, default=4)
+    parser.add_argument("--task", action="append", choices=sorted(TASKS), help="only this task (repeatable)")
+    args = parser.parse_args()
+    for task in args.task or ["FreeMotion", "SingularApproach", "ObstacleCircling", "Polishing"]:
+        profile(task, args.episodes)
+
+
+if __name__ == "__main__":
+    main()
