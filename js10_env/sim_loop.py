@@ -20,6 +20,12 @@ The loop stops early and hands the step back to Python (code :data:`NEEDS_PYTHON
 unusual after an ``mj_step``: a possible instability, a contact besides the pad's, a joint at
 its limit, a force over the safety limit, more contacts than its buffers hold. Python then
 classifies that step with the same code as the step-by-step path, and resumes the loop.
+
+MuJoCo's warnings (e.g. a bad acceleration) reach the bindings' handler as on the Python path;
+a fatal MuJoCo error inside ``mj_step`` (``mju_error``: out of arena memory and the like, which
+the bindings turn into a Python exception) cannot unwind through compiled code and ends the
+process instead. None of the tasks comes near MuJoCo's memory limits; ``physics_loop="per_step"``
+keeps such errors catchable.
 """
 
 from __future__ import annotations
