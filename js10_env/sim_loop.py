@@ -21,11 +21,12 @@ unusual after an ``mj_step``: a possible instability, a contact besides the pad'
 its limit, a force over the safety limit, more contacts than its buffers hold. Python then
 classifies that step with the same code as the step-by-step path, and resumes the loop.
 
-MuJoCo's warnings (e.g. a bad acceleration) reach the bindings' handler as on the Python path;
-a fatal MuJoCo error inside ``mj_step`` (``mju_error``: out of arena memory and the like, which
-the bindings turn into a Python exception) cannot unwind through compiled code and ends the
-process instead. None of the tasks comes near MuJoCo's memory limits; ``physics_loop="per_step"``
-keeps such errors catchable.
+MuJoCo's warnings (a bad acceleration, a full contact arena) reach the bindings' handler as on
+the Python path (tested: the instability test prints MuJoCo's warning from inside the loop). A
+fatal MuJoCo error inside ``mj_step`` (``mju_error``, which the bindings turn into a Python
+exception by throwing a C++ exception) is not guaranteed to unwind through compiled frames;
+none of the tasks comes near such a condition, and ``physics_loop="per_step"`` keeps it a
+catchable exception.
 """
 
 from __future__ import annotations
