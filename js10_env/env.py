@@ -342,7 +342,7 @@ class JS10Env(gym.Env):
             view = {name: self._workspace[name][0] for name in self._workspace.dtype.names}
             self._ws = view
             self._ws_state: ModelState | None = ModelState(**{f.name: view[f.name] for f in fields(ModelState)})
-            self._control_output = ControlOutput(view["torque"], view["f_star"], view["null_torque"], view["lam"], view["error"])
+            self._control_output = ControlOutput(view["torque"], view["f_star"][:k], view["null_torque"], view["lam"][:k, :k], view["error"])
             view["torque_limit"][:] = plant.torque_limit
             view["ft_address"][:] = [plant._force_adr, plant._torque_adr] if plant.has_ft else [0, 0]
         else:

@@ -785,8 +785,10 @@ def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
     * a :class:`~js10_env.model.ModelState`: q, qd (n,), position (3,), rotation (3, 3),
       twist (6,), jacobian (6, n), jdot_qdot (6,), mass_matrix, mass_matrix_inv (n, n),
       coriolis, gravity (n,);
-    * a :class:`~js10_env.control.osc.ControlOutput`: torque (n,), f_star (k,), null_torque (n,),
-      lam (k, k), error (6,);
+    * a :class:`~js10_env.control.osc.ControlOutput`: torque (n,), f_star (6,), null_torque (n,),
+      lam (6, 6), error (6,); f_star and lam are sized for six task axes whatever ``k``, and a
+      task with k axes uses their first k entries (``f_star[:k]``, ``lam[:k, :k]``), so that the
+      record has one type, and the compiled loop one compiled variant, for every task;
     * the inputs held over a policy step: target_rotation (3, 3), ft_tare (6,), ft_address (2,
       int: force and torque sensor addresses), approach (6,: surface height, Kd, eps_th,
       after-impact Kd, impact detection force, latched 0/1), torque_limit (n,), zero_null (n,);
@@ -794,13 +796,15 @@ def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
     * the policy step's records, one row per physics step: torques (frame_skip, n), demands,
       speeds, orientation_errors (frame_skip,), positions (frame_skip, 3).
     """
+    if not 1 <= k <= 6:
+        raise ValueError(f"k (task axes) must be in 1..6, got {k!r}")
     f8 = np.float64
     dtype = np.dtype(
         [
             ("q", f8, (n,)), ("qd", f8, (n,)), ("position", f8, (3,)), ("rotation", f8, (3, 3)), ("twist", f8, (6,)),
             ("jacobian", f8, (6, n)), ("jdot_qdot", f8, (6,)), ("mass_matrix", f8, (n, n)), ("mass_matrix_inv", f8, (n, n)),
             ("coriolis", f8, (n,)), ("gravity", f8, (n,)),
-            ("torque", f8, (n,)), ("f_star", f8, (k,)), ("null_torque", f8, (n,)), ("lam", f8, (k, k)), ("error", f8, (6,)),
+            ("torque", f8, (n,)), ("f_star", f8, (6,)), ("null_torque", f8, (n,)), ("lam", f8, (6, 6)), ("error", f8, (6,)),
             ("target_rotation", f8, (3, 3)), ("ft_tare", f8, (6,)), ("ft_address", np.int64, (2,)), ("approach", f8, (6,)),
             ("torque_limit", f8, (n,)), ("zero_null", f8, (n,)), ("wrench", f8, (6,)), ("extra", f8, (6,)),
             ("torques", f8, (frame_skip, n)), ("demands", f8, (frame_skip,)), ("positions", f8, (frame_skip, 3)),
@@ -872,11 +876,12 @@ def physics_step(
         else:
             flags[1] = 0
     torque, error = w.torque, w.error
+    k = omega.shape[0]
     status = osc_torque(
         w.jacobian, w.mass_matrix_inv, w.mass_matrix, w.q, w.qd, position, w.rotation, twist, w.jdot_qdot, w.coriolis, w.gravity,
         target_positions[row], w.target_rotation, target_velocities[row], target_accelerations[row], kp, kv, omega, omega_bar,
         wrench_desired, wrench, force_integral, extra, null_torque, flags, params,
-        torque, w.f_star, w.null_torque, w.lam, error,
+        torque, w.f_star[:k], w.null_torque, w.lam[:k, :k], error,
     )  # fmt: skip
     apply_and_record(torque, w.torque_limit, ctrl, row, w.torques, w.demands, position, w.positions, twist, w.speeds, error, w.orientation_errors)
     return status
