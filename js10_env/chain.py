@@ -117,6 +117,7 @@ def chain_terms(
     acc = np.empty((n, 3))  # joint origin acceleration at qddot = 0, gravity as a base acceleration
     acc0 = np.empty((n, 3))  # the same without gravity (for Jdot qdot)
     com_w = np.empty((n, 3))
+    inertia_world = np.empty((n, 3, 3))
     tmp = np.empty(3)
     tmp2 = np.empty(3)
     r = np.empty(3)
@@ -162,6 +163,14 @@ def chain_terms(
                 omega[i, a] = omega[i - 1, a] + axis[i, a] * qd[i]
         for a in range(3):
             com_w[i, a] = org[i, a] + rot[i, a, 0] * coms[i, 0] + rot[i, a, 1] * coms[i, 1] + rot[i, a, 2] * coms[i, 2]
+        ii = inertias[i]
+        for a in range(3):  # the link's inertia in the world frame, R I R^T
+            for b in range(3):
+                acc_ab = 0.0
+                for u in range(3):
+                    for v in range(3):
+                        acc_ab += rot[i, a, u] * ii[u, v] * rot[i, b, v]
+                inertia_world[i, a, b] = acc_ab
 
     # the operational frame: pose, J (eq. 3.11), Jdot qdot
     k = frame_joint
@@ -197,7 +206,6 @@ def chain_terms(
         for b in range(n):
             mass[a, b] = 0.0
     jv = np.empty((3, n))
-    inertia_w = np.empty((3, 3))
     for i in range(n):
         for j in range(i + 1):
             for a in range(3):
@@ -205,14 +213,7 @@ def chain_terms(
             _cross(axis[j], r, tmp)
             for a in range(3):
                 jv[a, j] = tmp[a]
-        ii = inertias[i]
-        for a in range(3):  # R I R^T
-            for b in range(3):
-                acc_ab = 0.0
-                for u in range(3):
-                    for v in range(3):
-                        acc_ab += rot[i, a, u] * ii[u, v] * rot[i, b, v]
-                inertia_w[a, b] = acc_ab
+        inertia_w = inertia_world[i]
         mi = masses[i]
         for a in range(i + 1):
             for b in range(a, i + 1):
@@ -235,14 +236,7 @@ def chain_terms(
     ni = np.empty(3)
     iw = np.empty(3)
     for i in range(n - 1, -1, -1):
-        ii = inertias[i]
-        for a in range(3):
-            for b in range(3):
-                acc_ab = 0.0
-                for u in range(3):
-                    for v in range(3):
-                        acc_ab += rot[i, a, u] * ii[u, v] * rot[i, b, v]
-                inertia_w[a, b] = acc_ab
+        inertia_w = inertia_world[i]
         for a in range(3):
             r[a] = com_w[i, a] - org[i, a]
         # COM acceleration: a_i + alpha_i x r + omega_i x (omega_i x r)

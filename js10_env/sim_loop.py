@@ -180,32 +180,23 @@ if HAVE_NUMBA:
     from numba import carray, types
     from numba.extending import intrinsic
 
-    @intrinsic
-    def _f64_ptr(typingctx: Any, address: Any) -> Any:
-        sig = types.CPointer(types.float64)(types.int64)
+    def _address_as_pointer(dtype: Any) -> Any:
+        """An intrinsic that turns an int64 address into a pointer to ``dtype`` (for ``carray``)."""
 
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
+        @intrinsic
+        def cast(typingctx: Any, address: Any) -> Any:
+            sig = types.CPointer(dtype)(types.int64)
 
-        return sig, codegen
+            def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+                return builder.inttoptr(args[0], context.get_value_type(types.CPointer(dtype)))
 
-    @intrinsic
-    def _i32_ptr(typingctx: Any, address: Any) -> Any:
-        sig = types.CPointer(types.int32)(types.int64)
+            return sig, codegen
 
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int32)))
+        return cast
 
-        return sig, codegen
-
-    @intrinsic
-    def _i64_ptr(typingctx: Any, address: Any) -> Any:
-        sig = types.CPointer(types.int64)(types.int64)
-
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
-
-        return sig, codegen
+    _f64_ptr = _address_as_pointer(types.float64)
+    _i32_ptr = _address_as_pointer(types.int32)
+    _i64_ptr = _address_as_pointer(types.int64)
 
     @intrinsic
     def _mj_step(typingctx: Any, function: Any, model: Any, data: Any) -> Any:
