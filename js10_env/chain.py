@@ -7,7 +7,7 @@ inertias, rotor armature) and is the reference: :class:`~js10_env.model.Analytic
 checks this kernel against ``pinocchio.computeAllTerms`` when it is built, and the tests at
 random states. What the kernel adds is speed inside the env's compiled physics loop
 (:mod:`js10_env.sim_loop`), where a Python call per physics step into Pinocchio's bindings
-costs more than the algorithms themselves: the whole evaluation is about 1.5 us.
+costs more than the algorithms themselves.
 
 Everything is in the world frame; the Jacobian is Pinocchio's LOCAL_WORLD_ALIGNED one at the
 operational frame (rows: linear; angular).
