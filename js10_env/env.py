@@ -457,15 +457,11 @@ class JS10Env(gym.Env):
         ints[sim_loop.I_BAD_QACC] = _BAD_QACC
         ints[sim_loop.I_OBJ_BODY] = int(mujoco.mjtObj.mjOBJ_BODY)
         floats[sim_loop.F_FORCE_LIMIT] = self.force_safety_limit
-        sf = plant.surface_friction
-        if sf is not None:
+        pair, sf = plant.friction_pair(), plant.surface_friction
+        if pair is not None and sf is not None:
             ints[sim_loop.I_FRICTION] = 1
-            ints[sim_loop.I_SURFACE_GEOM], ints[sim_loop.I_PAD_GEOM] = plant._friction_geoms
-            ints[sim_loop.I_PYRAMIDAL], ints[sim_loop.I_PAD_BODY] = int(plant._pyramidal), plant._pad_body
+            ints[sim_loop.I_SURFACE_GEOM], ints[sim_loop.I_PAD_GEOM], ints[sim_loop.I_PAD_BODY], ints[sim_loop.I_PYRAMIDAL] = pair
             floats[sim_loop.F_MU], floats[sim_loop.F_SLIP] = sf.mu, sf.slip_velocity
-            friction = (plant._velocity, plant._pad_xipos, plant._pad_xfrc)
-        else:
-            friction = (np.zeros(6), np.zeros(3), np.zeros(6))
         if self.obstacle_avoidance and self._psp_kernel_args is not None:
             psp = self._psp_kernel_args
             obstacle = self.task.obstacle  # type: ignore[attr-defined]
@@ -474,9 +470,10 @@ class JS10Env(gym.Env):
         else:
             nv = self.model.nv
             psp = (np.zeros((nv, 4, 4)), np.zeros(1, dtype=np.int64), np.zeros((1, 4, 4)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1))
+        chain = self.model.chain
+        assert chain is not None  # checked above
         return {
-            "ints": ints, "floats": floats, "terms": terms_record(self.model.nv), "psp": psp, "friction": friction,
-            "summary": np.zeros(3), "index": np.zeros(1, dtype=np.int64),
+            "ints": ints, "floats": floats, "terms": terms_record(self.model.nv), "psp": psp, "chain": chain.args(),
             "views": (d.qpos, d.qvel, d.ctrl, d.sensordata, self._warning_counts),  # MjData's, fixed in memory for its lifetime
         }  # fmt: skip
 
@@ -683,6 +680,7 @@ class JS10Env(gym.Env):
         avoid = self.obstacle_avoidance and self._obstacle_near()
         jl_gain, jl_margin = self.joint_limit_gain, self.joint_limit_margin
         jl_lower, jl_upper = self._q_lower, self._q_upper
+        jl_torque = joint_limit_null_torque if HAVE_NUMBA else joint_limit_torque
         limit, neg_limit = plant.torque_limit, -plant.torque_limit
         bad_count = int(self._warning_counts[_BAD_QACC])
         normal = np.zeros(n_steps)
@@ -715,71 +713,71 @@ class JS10Env(gym.Env):
         if self._loop is not None and not trace:  # the whole policy step in compiled calls
             gains = (kp_k, kv_k, omega, omega_bar, wrench_d, force_integral, flags, params)
             done, terminated = self._run_compiled_loop(gains, target_pos, vel6, acc6, noise_rows, avoid, bad_count, normal, touch)
-            n_steps = 0  # skips the step-by-step loop below
-        for i in range(n_steps):
-            if fused:
-                raw = terms(qpos, qvel)
-                null_torque = zero_null
-                if null_from_state:
-                    pack(qpos, qvel, raw, state)  # the state's arrays are views of the workspace
+        else:  # step by step
+            for i in range(n_steps):
+                if fused:
+                    raw = terms(qpos, qvel)
+                    null_torque = zero_null
+                    if null_from_state:
+                        pack(qpos, qvel, raw, state)  # the state's arrays are views of the workspace
+                        if avoid:
+                            null_torque = self._obstacle_torque(state)
+                        if jl_gain:
+                            jl = jl_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                            null_torque = jl if not avoid else null_torque + jl
+                    status = physics_step(
+                        ws, *raw, qpos, qvel, ctrl_in, sensordata, ft_xmat, kp_k, kv_k, omega, omega_bar, wrench_d, force_integral,
+                        flags, params, target_pos, vel6, acc6, noise_rows, null_torque, i, not null_from_state,
+                    )  # fmt: skip
+                    if status == 1:
+                        raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
+                    if status == 2:
+                        raise InputError(f"A(q) is singular at q = {state.q}")
+                else:
+                    state = update(qpos, qvel, check=False, out=state)  # in place: env.state
+                    target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
+                    force = wrench = extra = null_torque = None
+                    if polishing:
+                        wrench = self._read_ft(zero_noise if noise is None else noise[i])
+                        force = self.force_target
+                        if -wrench[2] > self.impact_detect_force:
+                            self.contact_latched = True
+                        gain = approach_damping_gain(float(state.position[2]) - surface_z, kd_approach, threshold)  # eq. 4.19
+                        if self.contact_latched:
+                            gain += self.kd_contact  # eq. 4.18
+                        if gain > 0:
+                            extra = extra_buf  # read by compute right away
+                            extra[2] = -gain * state.twist[2]
                     if avoid:
                         null_torque = self._obstacle_torque(state)
                     if jl_gain:
-                        jl = joint_limit_null_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
-                        null_torque = jl if not avoid else null_torque + jl
-                status = physics_step(
-                    ws, *raw, qpos, qvel, ctrl_in, sensordata, ft_xmat, kp_k, kv_k, omega, omega_bar, wrench_d, force_integral,
-                    flags, params, target_pos, vel6, acc6, noise_rows, null_torque, i, not null_from_state,
-                )  # fmt: skip
-                if status == 1:
-                    raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
-                if status == 2:
-                    raise InputError(f"A(q) is singular at q = {state.q}")
-            else:
-                state = update(qpos, qvel, check=False, out=state)  # in place: env.state
-                target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
-                force = wrench = extra = null_torque = None
-                if polishing:
-                    wrench = self._read_ft(zero_noise if noise is None else noise[i])
-                    force = self.force_target
-                    if -wrench[2] > self.impact_detect_force:
-                        self.contact_latched = True
-                    gain = approach_damping_gain(float(state.position[2]) - surface_z, kd_approach, threshold)  # eq. 4.19
-                    if self.contact_latched:
-                        gain += self.kd_contact  # eq. 4.18
-                    if gain > 0:
-                        extra = extra_buf  # read by compute right away
-                        extra[2] = -gain * state.twist[2]
-                if avoid:
-                    null_torque = self._obstacle_torque(state)
-                if jl_gain:
-                    jl_torque = joint_limit_null_torque if HAVE_NUMBA else joint_limit_torque
-                    jl = jl_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
-                    null_torque = jl if null_torque is None else null_torque + jl
-                out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt, out)
-                if HAVE_NUMBA:
-                    apply_and_record(out.torque, limit, d.ctrl, i, torques, demands, state.position, positions, state.twist, speeds, out.error, ori_err)
-                else:
-                    demands[i] = float(np.max(np.abs(out.torque) / limit))
-                    np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
-                    torques[i] = d.ctrl
-                    positions[i] = state.position
-                    twist = state.twist
-                    speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
-                    if six_axes:
-                        e = out.error
-                        ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
-            if trace:
-                self._trace_physics_step(times[i], state, ref_pos[i], out)
-            advance()
-            self.physics_step_count += 1
-            done = i + 1
-            reason = self._after_physics_step(i, normal, touch, bad_count)
-            if reason:
-                self.terminated_reason, terminated = reason, True
-                if reason == "unstable_simulation":
-                    done = i  # this step's outcome is not a valid measurement
-                break
+                        jl_torque = joint_limit_null_torque if HAVE_NUMBA else joint_limit_torque
+                        jl = jl_torque(state.q, state.mass_matrix, jl_lower, jl_upper, jl_gain, jl_margin)
+                        null_torque = jl if null_torque is None else null_torque + jl
+                    out = ctrl.compute(state, target, force, wrench, extra, null_torque, dt, out)
+                    if HAVE_NUMBA:
+                        apply_and_record(out.torque, limit, d.ctrl, i, torques, demands, state.position, positions, state.twist, speeds, out.error, ori_err)
+                    else:
+                        demands[i] = float(np.max(np.abs(out.torque) / limit))
+                        np.minimum(np.maximum(out.torque, neg_limit, out=d.ctrl), limit, out=d.ctrl)
+                        torques[i] = d.ctrl
+                        positions[i] = state.position
+                        twist = state.twist
+                        speeds[i] = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+                        if six_axes:
+                            e = out.error
+                            ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+                if trace:
+                    self._trace_physics_step(times[i], state, ref_pos[i], out)
+                advance()
+                self.physics_step_count += 1
+                done = i + 1
+                reason = self._after_physics_step(i, normal, touch, bad_count)
+                if reason:
+                    self.terminated_reason, terminated = reason, True
+                    if reason == "unstable_simulation":
+                        done = i  # this step's outcome is not a valid measurement
+                    break
         self._control_output = out
         if fused and polishing:
             self.contact_latched = approach[5] != 0.0
@@ -831,23 +829,13 @@ class JS10Env(gym.Env):
         ints, floats = loop["ints"], loop["floats"]
         ints[sim_loop.I_BAD_COUNT], ints[sim_loop.I_AVOID] = bad_count, int(avoid)
         floats[sim_loop.F_JL_GAIN], floats[sim_loop.F_JL_MARGIN] = self.joint_limit_gain, self.joint_limit_margin
-        kp, kv, omega, omega_bar, wrench_d, force_integral, flags, params = gains
-        chain = self.model.chain
-        assert chain is not None
-        psp, (velocity, com, xfrc) = loop["psp"], loop["friction"]
         center = self._obstacle_center if avoid else floats[:3]
-        summary = plant._contact_summary if plant.surface_friction is not None else loop["summary"]
         n_steps, start = self.frame_skip, 0
         while start < n_steps:
-            if plant.surface_friction is not None:
-                summary[2] = plant._friction_applied
-                index_out, force_out = plant._surface_index, plant._surface_force
-            else:
-                index_out, force_out = loop["index"], loop["summary"]  # unused without friction
             step, code = run_physics_steps(
-                ints, floats, start, n_steps, self._workspace, loop["terms"], *chain.args(), *loop["views"], self._ft_xmat, kp, kv,
-                omega, omega_bar, wrench_d, force_integral, flags, params, target_pos, vel6, acc6, noise_rows, view["zero_null"],
-                *psp, center, self._q_lower, self._q_upper, velocity, com, xfrc, summary, index_out, force_out, normal,
+                ints, floats, start, n_steps, self._workspace, loop["terms"], *loop["chain"], *loop["views"], self._ft_xmat, *gains,
+                target_pos, vel6, acc6, noise_rows, view["zero_null"], *loop["psp"], center, self._q_lower, self._q_upper,
+                *plant.contact_arrays(), normal,
             )  # fmt: skip
             ran = step - start + (1 if code == sim_loop.NEEDS_PYTHON else 0)  # mj_steps taken
             self.physics_step_count += ran

@@ -106,28 +106,25 @@ class AnalyticModel:
         rows, cols = np.triu_indices(self.nv, 1)
         self._upper_flat = rows * self.nv + cols  # flat indices of the strict upper triangle
         self._lower_flat = cols * self.nv + rows  # and of its mirror image
-        self.chain: ChainParameters | None = None
-        """The chain's parameters for :func:`~js10_env.chain.chain_terms` (compiled dynamics only)."""
-        if dynamics != "pinocchio":
-            self.chain = self._compiled_chain(dynamics == "compiled")
-        self.dynamics = "compiled" if self.chain is not None else "pinocchio"
-        """Who evaluates the model in :meth:`terms`: ``compiled`` or ``pinocchio``."""
         n = self.nv
         self._terms_out = (np.empty((4, 4)), np.empty((6, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6))
+        self.chain: ChainParameters | None = self._compiled_chain(dynamics == "compiled") if dynamics != "pinocchio" else None
+        """The chain's parameters for :func:`~js10_env.chain.chain_terms` (compiled dynamics only)."""
+        self._chain_args = self.chain.args() if self.chain is not None else ()
+        self.dynamics = "compiled" if self.chain is not None else "pinocchio"
+        """Who evaluates the model in :meth:`terms`: ``compiled`` or ``pinocchio``."""
 
     def _compiled_chain(self, required: bool) -> ChainParameters | None:
         """The chain for compiled dynamics, after checking the kernel against Pinocchio at a few
         fixed states (to 1e-9 relative); None (or, if ``required``, an error naming why) where
         it does not apply."""
-        why = ""
-        chain = ChainParameters.from_pinocchio(self.model, self.frame_id) if HAVE_NUMBA and self.backend == "numba" else None
+        why, chain = "", None
         if not HAVE_NUMBA or self.backend != "numba":
             why = "needs numba and backend='numba'"
-        elif chain is None:
+        elif (chain := ChainParameters.from_pinocchio(self.model, self.frame_id)) is None:
             why = "needs a serial chain of z-revolute joints without joint damping or friction"
         else:
-            n = self.nv
-            out = tuple(np.empty_like(a) for a in (np.empty((4, 4)), np.empty((6, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6)))
+            n, out = self.nv, self._terms_out
             for k in range(3):
                 q, qd = np.sin(np.arange(n) * (1.3 + k) + k), np.cos(np.arange(n) * (0.7 + k)) * (1 + k)
                 reference = self._pinocchio_terms(q, qd)
@@ -209,7 +206,7 @@ class AnalyticModel:
         the next pass. :meth:`update` is this plus :meth:`pack`."""
         if self.chain is not None:
             out = self._terms_out
-            chain_terms(q, qd, *self.chain.args(), *out)
+            chain_terms(q, qd, *self._chain_args, *out)
             return out
         return self._pinocchio_terms(q, qd)
 

@@ -100,6 +100,7 @@ class Plant:
             self._contact_summary = np.zeros(3)  # count, total normal force, friction applied
             self._surface_index = np.zeros(8, dtype=np.int64)
             self._surface_force = np.zeros(8)
+        self._no_contact_arrays = (np.zeros(6), np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(1, dtype=np.int64), np.zeros(1))
         self._pairs: list[list[int]] | None = None
         self.n_surface_contacts = 0
         """How many of the contacts in ``data`` are the friction pair's (the surface on the pad)."""
@@ -152,6 +153,25 @@ class Plant:
         self._pairs = None
         if self.surface_friction is not None:
             self._update_surface_contacts()
+
+    def friction_pair(self) -> tuple[int, int, int, bool] | None:
+        """(surface geom, pad geom, pad body, pyramidal cone) of the surface friction, for code
+        that runs the steps itself (:mod:`js10_env.sim_loop`); None without surface friction."""
+        if self.surface_friction is None:
+            return None
+        surface, pad = self._friction_geoms
+        return surface, pad, self._pad_body, self._pyramidal
+
+    def contact_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arrays :func:`~js10_env.control.kernels.surface_contact_friction` works in, as the
+        compiled loop needs them before it runs steps: (pad velocity scratch (6,), pad COM (3,),
+        pad ``xfrc_applied`` row (6,), summary [count, total force, friction applied] (3,), contact
+        indices, normal forces). The summary's flag is this plant's; :meth:`after_steps` reads the
+        summary back. Without surface friction: unused placeholders of the same types."""
+        if self.surface_friction is None:
+            return self._no_contact_arrays
+        self._contact_summary[2] = self._friction_applied
+        return self._velocity, self._pad_xipos, self._pad_xfrc, self._contact_summary, self._surface_index, self._surface_force
 
     def after_steps(self, pending: bool = False) -> None:
         """Bring the wrapper up to date after ``mj_step`` ran outside it (the env's compiled loop,

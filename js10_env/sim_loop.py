@@ -46,7 +46,7 @@ from js10_env.control.kernels import (
     _jit,
     joint_limit_null_torque,
     obstacle_psp_torque,
-    pack_model_state,
+    pack_workspace_state,
     physics_step,
     surface_contact_friction,
 )
@@ -354,11 +354,7 @@ if HAVE_NUMBA:
             chain_terms(qpos, qvel, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav, jdq)
             null_torque = zero_null
             if null_from_state:  # the null-space torques computed from the packed state
-                ok = pack_model_state(
-                    qpos, qvel, pose, jac, mass, nle, grav, jdq, w.position, w.rotation, w.twist, w.jacobian,
-                    w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd,
-                )  # fmt: skip
-                if not ok:
+                if not pack_workspace_state(ws, qpos, qvel, pose, jac, mass, nle, grav, jdq):
                     return i, MASS_SINGULAR
                 if avoid:
                     null_torque = obstacle_psp_torque(

@@ -815,6 +815,27 @@ def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
 
 
 @_jit
+def pack_workspace_state(
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    pose: np.ndarray,
+    jac: np.ndarray,
+    mass_upper: np.ndarray,
+    nle: np.ndarray,
+    gravity: np.ndarray,
+    jdot_qdot: np.ndarray,
+) -> bool:
+    """:func:`pack_model_state` into the model-state fields of the record ``ws``
+    (:func:`physics_workspace`); False if A is singular."""
+    w = ws[0]
+    return pack_model_state(
+        q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, w.position, w.rotation, w.twist, w.jacobian,
+        w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd,
+    )  # fmt: skip
+
+
+@_jit
 def physics_step(
     ws: np.ndarray,
     pose: np.ndarray,
@@ -855,13 +876,8 @@ def physics_step(
     if A(q) is singular."""
     w = ws[0]
     position, twist, approach, extra, wrench = w.position, w.twist, w.approach, w.extra, w.wrench
-    if pack:
-        ok = pack_model_state(
-            qpos, qvel, pose, jac, mass_upper, nle, gravity, jdot_qdot, position, w.rotation, twist, w.jacobian,
-            w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd,
-        )  # fmt: skip
-        if not ok:
-            return 2
+    if pack and not pack_workspace_state(ws, qpos, qvel, pose, jac, mass_upper, nle, gravity, jdot_qdot):
+        return 2
     if flags[0] != 0:
         address = w.ft_address
         rotate_wrench(ft_xmat, sensordata, address[0], address[1], w.ft_tare, ft_noise[row], wrench)
