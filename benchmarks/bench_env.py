@@ -10,14 +10,20 @@ step's cost in raw mj_steps, which a drift changes much less than either rate ("
 
 Run: python benchmarks/bench_env.py [--steps 1000] [--repeats 3] [--rounds 25] (best of the
 repeats) [--env ID ...] [--env-kwargs JSON] (e.g. '{"physics_loop": "per_step"}' for the
-one-compiled-call-per-physics-step path, or another task setting).
+one-compiled-call-per-physics-step path, or another task setting) [--markdown] (also print the
+results as a Markdown table, with the machine, the date and the command line, for docs/speed.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
+import os
+import platform
+import shlex
 import statistics
+import sys
 import time
 
 import gymnasium as gym
@@ -97,6 +103,35 @@ def _interleaved(env_id: str, rounds: int, env_steps: int = 60, raw_steps: int =
     return statistics.median(costs)
 
 
+def machine() -> str:
+    """CPU model (from /proc/cpuinfo where there is one) and the number of logical cores."""
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{model}, {os.cpu_count()} logical cores"
+
+
+def markdown_table(rows: list[tuple], env_kwargs: dict) -> str:
+    """The results as a Markdown table, headed by the command, the machine and the date."""
+    command = "python benchmarks/bench_env.py " + shlex.join(sys.argv[1:])
+    lines = [
+        f"`{command.strip()}`",
+        "",
+        f"Machine: {machine()}; {datetime.datetime.now().astimezone():%Y-%m-%d %H:%M %Z}"
+        + (f"; env kwargs `{json.dumps(env_kwargs)}`" if env_kwargs else "")
+        + ".",
+        "",
+        "| env id | env steps/s, 1 process | 2 x SubprocVecEnv | physics steps/s | raw mj_step/s | ratio | cost (raw mj_steps) | env/s at raw |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for env_id, single, sub, physics, raw, cost in rows:
+        lines.append(f"| {env_id} | {single:.0f} | {sub:.0f} | {physics:.0f} | {raw:.0f} | {physics / raw:.2f} | {cost:.1f} | {raw / cost:.0f} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=1000)
@@ -104,10 +139,12 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=25, help="rounds of the interleaved measurement")
     parser.add_argument("--env", action="append", choices=list(js10_env.ENV_IDS), help="only this env id (repeatable)")
     parser.add_argument("--env-kwargs", default="{}", help='JSON of env kwargs, e.g. \'{"physics_loop": "per_step"}\'')
+    parser.add_argument("--markdown", action="store_true", help="also print a Markdown table with the machine and the date")
     args = parser.parse_args()
     ENV_KWARGS.update(json.loads(args.env_kwargs))
     header = f"{'env id':28s} {'env/s 1 proc':>12s} {'env/s 2 Subproc':>15s} {'physics/s':>10s} {'raw mj_step/s':>14s} {'ratio':>6s}"
     print(f"{header} {'cost (mj_steps)':>15s} {'env/s at raw':>12s}")
+    rows = []
     for env_id in args.env or js10_env.ENV_IDS:
         single = max(_single(env_id, args.steps) for _ in range(args.repeats))
         sub = max(_subproc(env_id, args.steps) for _ in range(args.repeats))
@@ -116,6 +153,10 @@ def main() -> None:
         physics = 20 * single
         row = f"{env_id:28s} {single:12.0f} {sub:15.0f} {physics:10.0f} {raw:14.0f} {physics / raw:6.2f}"
         print(f"{row} {cost:15.1f} {raw / cost:12.0f}", flush=True)
+        rows.append((env_id, single, sub, physics, raw, cost))
+    if args.markdown:
+        print()
+        print(markdown_table(rows, ENV_KWARGS))
 
 
 if __name__ == "__main__":
