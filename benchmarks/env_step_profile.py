@@ -19,11 +19,21 @@ from typing import Any
 import mujoco
 import numpy as np
 
-import js10_env.env as env_module
+import js10_env.physics as env_module
 from js10_env.env import JS10Env
 from js10_env.tasks import TASKS
 
-WRAPPED = ("_apply_action", "_physics_references", "_physics_steps", "_observation", "_read_ft", "obstacle_clearance", "_obstacle_near")
+#: (part of the env, method, label): the Python around the compiled loop, by part
+WRAPPED = (
+    ("actions", "prepare", "actions.prepare"),
+    ("actions", "decode", "actions.decode"),
+    ("references", "physics", "references.physics"),
+    ("physics", "run", "_physics_steps"),
+    ("env", "_observation", "_observation"),
+    ("physics", "read_ft", "physics.read_ft"),
+    ("physics", "clearance", "physics.clearance"),
+    ("obstacle_potential", "near", "obstacle.near"),
+)
 
 
 def profile(task: str, episodes: int) -> None:
@@ -46,8 +56,10 @@ def profile(task: str, episodes: int) -> None:
 
     env.reset(seed=episodes)  # warm-up, not timed: loads the compiled kernels
     env.step(env.action_space.sample())
-    for name in WRAPPED:
-        wrap(env, name, name)
+    for part, name, label in WRAPPED:
+        obj = env if part == "env" else getattr(env, part)
+        if obj is not None:
+            wrap(obj, name, label)
     for name in ("record", "reward_terms", "policy_update"):
         if hasattr(env.task, name):
             wrap(env.task, name, f"task.{name}")

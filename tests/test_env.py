@@ -175,12 +175,12 @@ def test_workpiece_and_obstacle_sit_where_the_task_put_them() -> None:
     env = JS10Env(task="Polishing")
     env.reset(seed=3)
     m, d = env.plant.model, env.plant.data
-    top = d.geom_xpos[env.workpiece_geom][2] + m.geom_size[env.workpiece_geom][2]
+    top = d.geom_xpos[env.physics.workpiece_geom][2] + m.geom_size[env.physics.workpiece_geom][2]
     assert top == pytest.approx(env.task.surface_z, abs=1e-12)
     assert env.task.surface_z != pytest.approx(0.5)  # randomized away from the nominal height
     env = JS10Env(task="ObstacleCircling")
     env.reset(seed=3)
-    assert np.allclose(env.plant.data.geom_xpos[env.obstacle_geom], env.task.obstacle.center, atol=1e-12)
+    assert np.allclose(env.plant.data.geom_xpos[env.physics.obstacle_geom], env.task.obstacle.center, atol=1e-12)
 
 
 def test_trace_records_every_physics_step() -> None:
@@ -237,7 +237,7 @@ def test_residual_mode_starts_at_the_thesis_action() -> None:
         o1, r1, *_ = plain.step(thesis)
         o2, r2, *_ = residual.step(np.zeros(residual.action_space.shape))
     assert np.array_equal(o1, o2) and r1 == r2
-    assert np.array_equal(residual.offsets, plain.offsets)
+    assert np.array_equal(residual.command.offsets, plain.command.offsets)
     with pytest.raises(ConfigError, match="residual_scale"):
         JS10Env(task="FreeMotion", residual_base={"kp": 400.0}, residual_scale=[0.5, 0.5])
     with pytest.raises(ConfigError, match="kp must be within"):

@@ -197,16 +197,17 @@ def test_obstacle_psp_kernel_equals_the_numpy_psps_and_eq_4_6_torque() -> None:
 
     env = JS10Env(task="ObstacleCircling")
     env.reset(seed=3)
-    assert env._psp_kernel_args is not None
+    potential = env.obstacle_potential
+    assert potential is not None and potential.kernel_args is not None
     rng = np.random.default_rng(5)
     active = 0
     for _ in range(200):
         q = env.task.q_seed + rng.uniform(-0.8, 0.8, 6)
         st = env.model.update(q, rng.uniform(-1, 1, 6))
-        torque, worst, fastest = env._psp_kernel(st, True)
-        _, _, _, worst_np, fastest_np = env._psps(st)
+        torque, worst, fastest = potential.kernel(st, True)
+        _, _, _, worst_np, fastest_np = potential.points(st)
         assert worst == pytest.approx(worst_np, abs=1e-12) and fastest == pytest.approx(fastest_np, rel=1e-12, abs=1e-12)
-        points, jacs, radii, _, _ = env._psps(st, within=env.obstacle_influence)
+        points, jacs, radii, _, _ = potential.points(st, within=env.obstacle_influence)
         expected = np.zeros(6)
         if points:
             expected = obstacle_avoidance_torque(points, jacs, radii, st.mass_matrix_inv, env.task.obstacle, env.obstacle_gain, env.obstacle_influence)[0]
@@ -302,8 +303,8 @@ def test_fused_physics_step_equals_the_step_by_step_path_to_the_bit(task: str, k
     episodes, traces = [], []
     for fused in (True, False):
         env = JS10Env(task=task, record_trace=True, **kwargs)
-        assert env._fused_control
-        env._fused_control = fused
+        assert env.physics.fused
+        env.physics.fused = fused
         obs, _ = env.reset(seed=9)
         action = env.action_for(*gains)
         observations, rewards = [obs], []

@@ -1,0 +1,218 @@
+"""Every option of :class:`~js10_env.env.JS10Env`, as one validated, documented dataclass.
+
+``JS10Env(task=..., **options)`` builds an :class:`EnvConfig` from its keyword arguments, so a
+bad value is refused once, here, with a :class:`~js10_env.errors.ConfigError` that names the
+argument and what is allowed; the env's parts (actions, physics, observation) then read their
+settings from the config and never validate again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Literal
+
+from js10_env.arm import PlantEffects
+from js10_env.control.osc import OSCConfig
+from js10_env.errors import ConfigError
+
+ActionMode = Literal["variable_impedance", "fixed_gains"]
+ACTION_MODES: tuple[str, ...] = ("variable_impedance", "fixed_gains")
+PHYSICS_LOOPS: tuple[str, ...] = ("auto", "per_step", "compiled")
+MODEL_DYNAMICS: tuple[str, ...] = ("auto", "compiled", "pinocchio")
+RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
+
+
+@dataclass(frozen=True, eq=False)
+class EnvConfig:
+    """The options of one JS10 environment (every field is a keyword of ``JS10Env``)."""
+
+    task: str = "FreeMotion"
+    """``FreeMotion``, ``SingularApproach``, ``ObstacleCircling`` or ``Polishing``."""
+    task_dof: int = 3
+    """FreeMotion only: 3 (position) or 6 (position and orientation) task axes."""
+    thesis_setting: bool = False
+    """Use the thesis's exact setting instead of randomizing the task around it."""
+    action_mode: ActionMode = "variable_impedance"
+    """``variable_impedance``: offsets, log-stiffness, damping ratio (and Polishing's force
+    offset, Kd and eps_th); ``fixed_gains``: the offsets only."""
+    exact_plant: bool = False
+    """A plant equal to the analytic model (no friction, damping, payload error, F/T noise)."""
+    plant_effects: PlantEffects | None = None
+    """Explicit unmodelled effects of the plant (overrides ``exact_plant``)."""
+    d1: float = 0.49
+    """Base height (m), between 0.2 and 1.0."""
+    frame_skip: int = 20
+    """Physics steps (1 kHz) per policy step, 1..1000."""
+    max_position_offset: float = 0.02
+    """Set-point offset (m) at action +-1 on a translational axis."""
+    max_rotation_offset: float = 0.1
+    """Set-point offset (rad) at action +-1 on a rotational axis."""
+    stiffness_range: tuple[float, float] = (25.0, 2500.0)
+    """(k_min, k_max) of the log-scaled stiffness action (1/s^2), 0 < k_min < k_max <= 1e5."""
+    damping_ratio_range: tuple[float, float] = (0.3, 2.0)
+    """(zeta_min, zeta_max) of the damping-ratio action, 0 <= zeta_min < zeta_max <= 10."""
+    kd_max: float = 100.0
+    """Largest approach/contact damping gain Kd (1/s) of eq. 4.18-4.19."""
+    approach_threshold: float = 0.1
+    """eps_threshold of eq. 4.19 (m): :meth:`~js10_env.env.JS10Env.action_for`'s default and
+    the ``fixed_gains`` mode's value."""
+    approach_threshold_range: tuple[float, float] = (0.005, 0.2)
+    """(min, max) of the log-scaled eps_threshold action (m, Polishing), around
+    ``approach_threshold``, within (0, 1]."""
+    max_force_offset: float = 4.0
+    """Force set-point offset (N) at action +-1 (Polishing)."""
+    osc: OSCConfig | dict[str, Any] | None = None
+    """Base OSC configuration (the task sets the task axes): an :class:`OSCConfig` or a dict of
+    its fields, e.g. ``{"null_space_dissipation": 0.0}``."""
+    obstacle_avoidance: bool = True
+    """Apply the potential field of eq. 4.5-4.7 (ObstacleCircling)."""
+    obstacle_gain: float = 2e-3
+    """k_o of eq. 4.7 (> 0)."""
+    obstacle_influence: float = 0.15
+    """f(X_o) of eq. 4.7: the distance (m, > 0) beyond which the potential is zero."""
+    joint_limit_gain: float = 0.0
+    """Gain (1/s^2, >= 0) of the null-space joint-limit potential (beyond the thesis,
+    :func:`~js10_env.control.osc.joint_limit_torque`); 0 leaves it off, as in the thesis."""
+    joint_limit_margin: float = 0.4
+    """Distance from a joint limit (rad, > 0) within which that potential acts."""
+    impact_detect_force: float = 10.0
+    """Measured F/T normal force (N) that detects the impact and switches on the after-impact
+    damping (eq. 4.18): above the F/T noise and the tool's inertial reading on the approach
+    (about 4 N at the start), far below an impact."""
+    force_safety_limit: float = 3000.0
+    """True contact force (N) that ends the episode (``force_limit``)."""
+    terminate_on_collision: bool = True
+    """End the episode when the arm touches anything but the workpiece."""
+    record_trace: bool = False
+    """Keep per-physics-step time series of the episode (:attr:`JS10Env.trace`, figures)."""
+    physics_loop: str = "auto"
+    """``auto``: one compiled call per policy step where it applies, else one compiled control
+    step per physics step; ``per_step``: always the latter; ``compiled``: the former or an
+    error saying why not. The same episodes to the bit either way (see
+    :mod:`js10_env.physics`)."""
+    model_dynamics: str = "auto"
+    """Who evaluates the analytic model: ``auto``, ``compiled`` or ``pinocchio``
+    (:class:`~js10_env.model.AnalyticModel`; ``pinocchio`` also rules out the compiled loop)."""
+    residual_base: dict[str, float] | None = None
+    """Thesis gains (``kp``, ``damping_ratio``, ``kd_approach``, ``kd_contact``,
+    ``approach_threshold``, as for ``action_for``); then an action is a residual on that thesis
+    action: ``clip(action_for(**residual_base) + residual_scale * action, -1, 1)``."""
+    residual_scale: float | list[float] | tuple[float, ...] = 1.0
+    """Scale of the residual, one value or one per action dimension, in [0, 2]."""
+    reward_weights: dict[str, float] | None = None
+    """Multipliers of reward terms by name (``{"impact": 2.5}``), applied to the terms in
+    ``info`` too (the reward stays their sum); names from the task's ``reward_term_names``,
+    ``termination`` and ``instability``."""
+    render_mode: str | None = None
+    """``rgb_array``, ``human`` or None."""
+    width: int = 640
+    """Rendered image width (pixels, 16..8192)."""
+    height: int = 480
+    """Rendered image height (pixels, 16..8192)."""
+
+    def __post_init__(self) -> None:
+        from js10_env.tasks import TASKS
+
+        _choice("task", self.task, tuple(TASKS))
+        _choice("action_mode", self.action_mode, ACTION_MODES)
+        _choice("physics_loop", self.physics_loop, PHYSICS_LOOPS)
+        _choice("model_dynamics", self.model_dynamics, MODEL_DYNAMICS)
+        if self.render_mode is not None:
+            _choice("render_mode", self.render_mode, RENDER_MODES)
+        for name in ("thesis_setting", "exact_plant", "obstacle_avoidance", "terminate_on_collision", "record_trace"):
+            _boolean(name, getattr(self, name))
+        _integer("task_dof", self.task_dof, 3, 6)
+        if self.task_dof not in (3, 6) or (self.task != "FreeMotion" and self.task_dof != 3):
+            raise ConfigError(f"task_dof must be 3, or 6 for FreeMotion, got task_dof={self.task_dof!r} for {self.task}")
+        _integer("frame_skip", self.frame_skip, 1, 1000)
+        _integer("width", self.width, 16, 8192)
+        _integer("height", self.height, 16, 8192)
+        _number("d1", self.d1, low=0.2, high=1.0)
+        for name in ("max_position_offset", "max_rotation_offset", "kd_max", "approach_threshold", "max_force_offset", "force_safety_limit"):
+            _number(name, getattr(self, name), positive=True)
+        _number("impact_detect_force", self.impact_detect_force, positive=True)
+        _number("obstacle_gain", self.obstacle_gain, positive=True)
+        _number("obstacle_influence", self.obstacle_influence, positive=True, high=2.0)
+        _number("joint_limit_gain", self.joint_limit_gain, low=0.0)
+        _number("joint_limit_margin", self.joint_limit_margin, positive=True, high=math.pi)
+        _interval("stiffness_range", self.stiffness_range, 0.0, 1e5, open_low=True)
+        _interval("damping_ratio_range", self.damping_ratio_range, 0.0, 10.0)
+        _interval("approach_threshold_range", self.approach_threshold_range, 0.0, 1.0, open_low=True)
+        lo_t, hi_t = self.approach_threshold_range
+        if not lo_t <= self.approach_threshold <= hi_t:
+            raise ConfigError(f"approach_threshold must lie within approach_threshold_range {self.approach_threshold_range!r}, got {self.approach_threshold!r}")
+        if self.plant_effects is not None and not isinstance(self.plant_effects, PlantEffects):
+            raise ConfigError(f"plant_effects must be a PlantEffects or None, got {type(self.plant_effects).__name__}")
+        if self.residual_base is not None and not isinstance(self.residual_base, dict):
+            raise ConfigError(f"residual_base must be a dict of action_for's arguments or None, got {self.residual_base!r}")
+        if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
+            raise ConfigError(f"reward_weights must be a dict of term name -> weight or None, got {self.reward_weights!r}")
+        object.__setattr__(self, "osc", self.osc_config())
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+        """The config of ``JS10Env(**kwargs)``; an unknown keyword is refused with the known ones."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise ConfigError(f"JS10Env got unknown options {unknown}; known: {sorted(known)}")
+        return cls(**kwargs)
+
+    def osc_config(self) -> OSCConfig:
+        """The base :class:`OSCConfig` (a dict of its fields checked for unknown names)."""
+        osc = self.osc
+        if isinstance(osc, dict):
+            unknown = sorted(set(osc) - {f.name for f in fields(OSCConfig)})
+            if unknown:
+                raise ConfigError(f"osc has unknown fields {unknown}; known: {sorted(f.name for f in fields(OSCConfig))}")
+            return OSCConfig(**osc)
+        if osc is None:
+            return OSCConfig()
+        if isinstance(osc, OSCConfig):
+            return osc
+        raise ConfigError(f"osc must be an OSCConfig, a dict of its fields or None, got {type(osc).__name__}")
+
+    def effects(self) -> PlantEffects:
+        """The plant's unmodelled effects: ``plant_effects``, else exact or the realistic default."""
+        if self.plant_effects is not None:
+            return self.plant_effects
+        return PlantEffects.exact() if self.exact_plant else PlantEffects()
+
+
+def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
+    if not isinstance(value, str) or value not in allowed:
+        raise ConfigError(f"{name} must be one of {list(allowed)}, got {value!r}")
+
+
+def _boolean(name: str, value: object) -> None:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{name} must be True or False, got {value!r}")
+
+
+def _integer(name: str, value: object, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ConfigError(f"{name} must be an int in [{low}, {high}], got {value!r}")
+
+
+def _is_real(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _number(name: str, value: object, *, positive: bool = False, low: float = -math.inf, high: float = math.inf) -> None:
+    """A finite real number (not a bool or a string), > 0 if ``positive``, within [low, high]."""
+    if not _is_real(value) or (positive and value <= 0) or not low <= value <= high:  # type: ignore[operator]
+        need = "> 0" if positive else f">= {low:g}" if math.isfinite(low) else "a number"
+        bound = f" and <= {high:g}" if math.isfinite(high) else ""
+        raise ConfigError(f"{name} must be finite and {need}{bound}, got {value!r}")
+
+
+def _interval(name: str, value: object, low: float, high: float, open_low: bool = False) -> None:
+    """A (min, max) pair of finite numbers with low (<) <= min < max <= high."""
+    ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(_is_real(v) for v in value)
+    if ok:
+        lo, hi = value  # type: ignore[misc]
+        ok = (lo > low if open_low else lo >= low) and lo < hi <= high
+    if not ok:
+        sign = "<" if open_low else "<="
+        raise ConfigError(f"{name} must be (min, max) with {low:g} {sign} min < max <= {high:g}, got {value!r}")
