@@ -155,6 +155,6 @@ def test_readme_table_is_the_one_bench_wrote() -> None:
 
 
 def test_variant_names_are_unique_and_documented() -> None:
-    readme = (ROOT / "README.md").read_text()
+    page = (ROOT / "docs" / "baselines.md").read_text()
     for name in BASELINES:
-        assert f"`{name}`" in readme, f"README does not document baseline {name}"
+        assert f"`{name}`" in page, f"docs/baselines.md does not document baseline {name}"
