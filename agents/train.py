@@ -8,10 +8,11 @@ Usage::
                [--checkpoint-freq 25000] [--resume runs/.../checkpoints/sac_50000_steps.zip]
                [--no-progress] [--device cpu]
 
-Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo layout: top-level
-keys are env ids), then ``--hyperparams key=value`` overrides (values parsed with
-``yaml.safe_load``), then ``--timesteps`` / ``--n-envs``. TD3, or an env id missing from the file,
-falls back to built-in defaults. No VecNormalize: observations are already scaled to order 1,
+Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (installed as
+``js10_env/agents/hyperparams``; rl-baselines3-zoo layout: top-level keys are env ids), then
+``--hyperparams key=value`` overrides (values parsed with ``yaml.safe_load``), then
+``--timesteps`` / ``--n-envs``. TD3, or an env id missing from the file, falls back to built-in
+defaults. No VecNormalize: observations are already scaled to order 1,
 and a saved model is used bare.
 
 Every run writes ``<run-root>/<EnvName>/<algo>_seed<S>_<YYYYmmdd-HHMMSS>/`` (EnvName is the id
@@ -101,7 +102,7 @@ DEFAULT_EVAL_FREQ = 10_000
 DEFAULT_EVAL_EPISODES = 5
 DEFAULT_CHECKPOINT_FREQ = 25_000
 
-#: Keys of a hyperparameter entry that agents.train consumes itself (not constructor arguments).
+#: Keys of a hyperparameter entry that js10_env.agents.train consumes itself (not constructor arguments).
 SPECIAL_KEYS: frozenset[str] = frozenset({"n_timesteps", "policy", "n_envs", "env_kwargs", "noise_type", "noise_std"})
 #: Constructor arguments train() sets itself.
 _RESERVED = frozenset({"self", "env", "seed", "device", "tensorboard_log", "verbose", "_init_setup_model", "policy"})
@@ -229,7 +230,7 @@ def _hyperparams_origin(env_id: str, algo: str) -> str:
         with open(file) as fh:
             if env_id in (yaml.safe_load(fh) or {}):
                 return f"{file} [{env_id}]"
-    return f"agents.train.FALLBACK_HYPERPARAMS[{algo!r}]"
+    return f"js10_env.agents.train.FALLBACK_HYPERPARAMS[{algo!r}]"
 
 
 def _eval_policy_kwargs(value: Any) -> dict[str, Any]:

@@ -16,7 +16,7 @@ import argparse
 
 import numpy as np
 
-from baselines import get_variant
+from js10_env.baselines import get_variant
 from js10_env.env import JS10Env
 
 

@@ -17,7 +17,7 @@ import time
 import gymnasium as gym
 
 import js10_env  # noqa: F401 - registers the ids
-from baselines.thesis import BASELINES, ThesisPolicy
+from js10_env.baselines.thesis import BASELINES, ThesisPolicy
 from js10_env.evaluation import evaluate
 
 SEED = 2_000_000

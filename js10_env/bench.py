@@ -52,13 +52,10 @@ class BenchJob:
 
 
 def default_policies_dir() -> Path:
-    """``agents/policies`` of the installed ``agents`` package, else of the current directory."""
-    try:
-        import agents
+    """``policies/`` of the installed :mod:`js10_env.agents` (the repo's ``agents/policies``)."""
+    import js10_env.agents
 
-        return Path(agents.__file__).resolve().parent / "policies"
-    except (ImportError, TypeError):
-        return Path.cwd() / "agents" / "policies"
+    return Path(js10_env.agents.__file__).resolve().parent / "policies"
 
 
 def _display_path(path: Path) -> str:
@@ -88,7 +85,7 @@ def discover_policies(policies_dir: Path | None = None) -> list[BenchJob]:
 def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = None, learned: bool = True) -> list[BenchJob]:
     """Every baseline variant (traced) and shipped policy; ``only`` keeps the names given
     (variant names, ``<EnvName>/<stem>`` of a learned policy, or its path). Unknown names raise."""
-    from baselines import BASELINES
+    from js10_env.baselines import BASELINES
     from js10_env.registration import ENV_IDS
 
     jobs = [BenchJob(v.env_id, f"baseline:{v.name}", v.name, trace=True) for v in BASELINES.values()]

@@ -2,7 +2,7 @@
 
 Each subcommand lives with the code it drives: evaluation and the benchmark in
 :mod:`js10_env.evaluation` and :mod:`js10_env.bench`, figures in :mod:`js10_env.plots`,
-training in :mod:`agents.train`. This module only wires them together.
+training in :mod:`js10_env.agents.train`. This module only wires them together.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_eval_arguments(sub.add_parser("eval", help="score one policy on one env id", description=evaluation.__doc__))
     bench.add_bench_arguments(sub.add_parser("bench", help="the main job: every baseline and shipped policy on every task", description=bench.__doc__))
     plots.add_plot_arguments(sub.add_parser("plot", help="redraw the thesis figures from saved results", description=plots.__doc__))
-    from agents import train
+    from js10_env.agents import train
 
     train.add_train_arguments(sub.add_parser("train", help="train an SB3 agent on an env id", description=train.__doc__))
     return parser

@@ -6,7 +6,7 @@ std (ddof = 1) and a 95 % Student-t confidence interval of the mean. NaN episode
 force_rmse_N without contact) are left out of that metric, and its record says how many were used
 (``n``). ``policy`` is an object with SB3's ``predict`` or a spec string:
 
-* ``baseline:<variant>``: a thesis baseline of :mod:`baselines` (its env_kwargs are used, under
+* ``baseline:<variant>``: a thesis baseline of :mod:`js10_env.baselines` (its env_kwargs are used, under
   explicit ones);
 * the path of a saved SB3 model (``.zip``); a ``<name>.json`` next to it supplies env_kwargs.
 
@@ -248,7 +248,7 @@ def model_metadata(path: str | Path) -> dict[str, Any]:
 
 def _load_sb3_model(path: Path, meta: Mapping[str, Any]) -> Policy:
     try:
-        from agents.train import load_model
+        from js10_env.agents.train import load_model
     except ImportError:  # agents/ not installed: detect the algorithm ourselves
         load_model = None
     if load_model is not None:
@@ -282,7 +282,7 @@ def resolve_policy(spec: str, env_id: str) -> ResolvedPolicy:
     if spec.startswith("baseline:"):
         name = spec.split(":", 1)[1]
         try:
-            from baselines import BASELINES
+            from js10_env.baselines import BASELINES
         except ImportError as exc:
             raise ConfigError(f"policy {spec!r}: the baselines package cannot be imported ({exc})") from exc
         if name not in BASELINES:

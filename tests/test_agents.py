@@ -1,4 +1,4 @@
-"""Tests of agents.train (``js10 train``): short SAC and PPO runs, resume, Ctrl-C, bad arguments.
+"""Tests of js10_env.agents.train (``js10 train``): short SAC and PPO runs, resume, Ctrl-C, bad arguments.
 
 The runs are a few hundred env steps with small buffers and batches, so the whole file takes
 well under a minute on 2 cores; they check the run folder's files, not learning.
@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 import yaml
 
-from agents import train as train_mod
-from agents.train import (
+from js10_env import ENV_IDS
+from js10_env.agents import train as train_mod
+from js10_env.agents.train import (
     ALGO_NAMES,
     EVAL_SEED_OFFSET,
     SCORING_SEED_START,
@@ -28,7 +29,6 @@ from agents.train import (
     load_model,
     parse_key_value,
 )
-from js10_env import ENV_IDS
 
 ENV = "JS10/FreeMotion-v0"
 QUIET = ["--no-progress", "--verbose", "0", "--eval-episodes", "1"]

@@ -1,6 +1,6 @@
 """The thesis's results (chapter 5), measured in our simulation with the scripted baselines.
 
-Each test runs the baseline variants of :mod:`baselines.thesis` on their task and checks what
+Each test runs the baseline variants of :mod:`js10_env.baselines.thesis` on their task and checks what
 the thesis reports, or, where our simulation shows something else, what it does show (README,
 "Baselines", explains each difference). Bounds are about 2x the measured values, so that the
 tests fail when the behaviour changes, not when a number moves in its last digit.
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import js10_env  # noqa: F401 - registers the ids
-from baselines import BASELINES, get_variant, thesis_action, variants_for
+from js10_env.baselines import BASELINES, get_variant, thesis_action, variants_for
 from js10_env.control.osc import euler_rate_matrix, euler_zxz
 from js10_env.errors import ConfigError, InputError
 from js10_env.evaluation import evaluate

@@ -206,7 +206,7 @@ def test_osc_kwarg_accepts_a_dict_and_names_unknown_fields() -> None:
 def test_surface_friction_opposes_sliding_with_mu_times_the_normal_force() -> None:
     """The plant's Coulomb friction: |F_t| = mu F_n while sliding, against the motion, and the
     normal force stays steady (no chatter) under the thesis controller."""
-    from baselines.thesis import ThesisPolicy
+    from js10_env.baselines.thesis import ThesisPolicy
 
     env = JS10Env(task="Polishing", thesis_setting=True, exact_plant=True, record_trace=True)
     env.reset(seed=0)

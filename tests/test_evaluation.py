@@ -147,7 +147,7 @@ def test_identical_seeds_identical_results(two_runs: tuple[EvalResult, EvalResul
 
 
 def test_policy_object_and_env_kwargs(two_runs: tuple[EvalResult, EvalResult]) -> None:
-    from baselines import BASELINES
+    from js10_env.baselines import BASELINES
 
     variant = BASELINES[VARIANT]
     calls = []
