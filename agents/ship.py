@@ -1,11 +1,13 @@
 """Ship a finished training run as a policy that ``js10 bench`` and ``js10 eval`` score.
 
 Copies the run's ``final_model.zip`` (always the final model: no checkpoint is picked after
-looking at scores) to ``agents/policies/<EnvName>/<algo>_seed<S>.zip`` with a ``.json`` beside it
-holding what made it: env id, algorithm, seed, timesteps, wall time, the training command, the
-env kwargs (a residual policy needs its ``residual_base``) and the run's git commit.
+looking at scores) to ``agents/policies/<Task>/<algo>_seed<S>.zip`` (``<Task>-v<N>/`` for env ids
+past ``-v0``) with a ``.json`` beside it holding what made it: env id, algorithm, seed, timesteps,
+wall time, the training command, the env kwargs (a residual policy needs its ``residual_base``)
+and the run's git commit. Once installed it is known by name as
+``shipped:<Task>-v<N>/<algo>_seed<S>`` (the version from the env id; see :mod:`js10_env.shipped`).
 
-Run: python -m agents.ship RUN_DIR [RUN_DIR ...] [--dest agents/policies]
+Run: python -m js10_env.agents.ship RUN_DIR [RUN_DIR ...] [--dest agents/policies]
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
-"""The benchmark (main job): every thesis baseline variant and every shipped learned policy
-(``agents/policies/<EnvName>/<name>.zip``) scored by :func:`js10_env.evaluation.evaluate` on its
-task, then one traced episode per baseline variant in the thesis's exact setting for the figures.
+"""The benchmark (main job): every thesis baseline variant (``baseline:<variant>``) and every
+shipped learned policy (``shipped:<Task>-v<N>/<stem>``, :mod:`js10_env.shipped`) scored by
+:func:`js10_env.evaluation.evaluate` on its task, then one traced episode per baseline variant in
+the thesis's exact setting for the figures.
 
 Writes into ``--out`` (default ``results/``): ``results.json`` (a list of eval records),
 ``results.md`` (the score tables), ``thesis_setting.json`` (the traced runs' records),
@@ -11,6 +12,10 @@ with results.md, so the README's table is regenerated, never typed in::
     js10 bench                       # 10 episodes per policy, results/ and figures
     js10 bench --readme README.md    # and regenerate the README table
     js10 bench --only singular-escape --episodes 1 --no-plots
+    js10 bench --only shipped:Polishing-v0/ppo_seed0 freemotion-3dof --episodes 2
+
+``--only`` takes the names ``js10 list`` prints (with or without the ``baseline:`` / ``shipped:``
+prefix), a learned policy's ``<folder>/<stem>`` or its path.
 """
 
 from __future__ import annotations
@@ -49,13 +54,15 @@ class BenchJob:
     name: str
     trace: bool = False
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    aliases: tuple[str, ...] = ()
+    """Other names ``--only`` knows it by."""
 
 
 def default_policies_dir() -> Path:
-    """``policies/`` of the installed :mod:`js10_env.agents` (the repo's ``agents/policies``)."""
-    import js10_env.agents
+    """The shipped policies' folder (``policies/`` of the installed :mod:`js10_env.agents`)."""
+    from js10_env.shipped import policies_dir
 
-    return Path(js10_env.agents.__file__).resolve().parent / "policies"
+    return policies_dir()
 
 
 def _display_path(path: Path) -> str:
@@ -66,25 +73,34 @@ def _display_path(path: Path) -> str:
 
 
 def discover_policies(policies_dir: Path | None = None) -> list[BenchJob]:
-    """Shipped learned policies: ``<dir>/<EnvName>/<name>.zip``; env id from ``<name>.json`` or the folder."""
-    from js10_env.evaluation import env_id_for_policy_dir
+    """Learned policies ``<dir>/<folder>/<stem>.zip`` (env id from ``<stem>.json`` or the folder):
+    the shipped ones (default dir) as ``shipped:<Task>-v<N>/<stem>``, those of another
+    ``policies_dir`` by path; each job is named ``<folder>/<stem>``."""
+    import warnings
 
-    root = policies_dir if policies_dir is not None else default_policies_dir()
+    from js10_env.shipped import shipped_policies
+
+    default = default_policies_dir()
+    root = Path(policies_dir) if policies_dir is not None else default
+    shipped = root.resolve() == default.resolve()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        found = shipped_policies(root)
+    for w in caught:
+        print(f"js10 bench: {w.message}", file=sys.stderr)
     jobs = []
-    for path in sorted(root.glob("*/*.zip")):
-        meta = model_metadata(path)
-        env_id = meta.get("env_id") or env_id_for_policy_dir(path)
-        if env_id is None:
-            print(f"js10 bench: skipping {path}: no env_id in {path.with_suffix('.json').name} and folder {path.parent.name!r} is no task", file=sys.stderr)
-            continue
-        shown = _display_path(path)
-        jobs.append(BenchJob(env_id, shown, f"{path.parent.name}/{path.stem}"))
+    for p in found.values():
+        shown = _display_path(p.path)
+        spec = p.spec if shipped else shown
+        aliases = (p.name, shown) if shipped else (p.name,)
+        jobs.append(BenchJob(p.env_id, spec, f"{p.path.parent.name}/{p.path.stem}", aliases=aliases))
     return jobs
 
 
 def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = None, learned: bool = True) -> list[BenchJob]:
     """Every baseline variant (traced) and shipped policy; ``only`` keeps the names given
-    (variant names, ``<EnvName>/<stem>`` of a learned policy, or its path). Unknown names raise."""
+    (variant names with or without ``baseline:``, ``shipped:<Task>-v<N>/<stem>`` with or without
+    the prefix, ``<folder>/<stem>`` of a learned policy, or its path). Unknown names raise."""
     from js10_env.baselines import BASELINES
     from js10_env.registration import ENV_IDS
 
@@ -94,10 +110,10 @@ def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = No
     order = {e: i for i, e in enumerate(ENV_IDS)}
     jobs.sort(key=lambda j: (order.get(j.env_id, len(order)), not j.spec.startswith("baseline:")))
     if only:
-        keys = {j.name: j for j in jobs} | {j.spec: j for j in jobs}
+        keys = {a: j for j in jobs for a in j.aliases} | {j.name: j for j in jobs} | {j.spec: j for j in jobs}
         unknown = [o for o in only if o not in keys]
         if unknown:
-            raise ConfigError(f"--only: unknown name(s) {unknown}; known: {sorted(j.name for j in jobs)}")
+            raise ConfigError(f"--only: unknown name(s) {unknown}; known: {', '.join(j.spec for j in jobs)}")
         wanted = {keys[o].spec for o in only}
         jobs = [j for j in jobs if j.spec in wanted]
     return jobs
@@ -265,12 +281,23 @@ def verdict_markdown(records: Sequence[EvalResult]) -> str:
     return "#### Does the learned policy beat the thesis controller?\n\n" + head + "\n".join(lines) + "\n"
 
 
+def _policy_file(spec: str) -> Path | None:
+    """The model file of a learned policy's spec (shipped name or path), None for anything else."""
+    from js10_env.shipped import PREFIX, shipped_policies
+
+    if spec.startswith(PREFIX):
+        found = shipped_policies().get(spec[len(PREFIX) :])
+        return found.path if found is not None else None
+    path = Path(spec)
+    return path if path.suffix == ".zip" and path.is_file() else None
+
+
 def learned_markdown(records: Sequence[EvalResult]) -> str:
     """How each shipped learned policy was made, from its ``.json`` (never typed in)."""
     rows = []
     for r in records:
-        path = Path(r.policy)
-        if r.policy.startswith("baseline:") or path.suffix != ".zip" or not path.is_file():
+        path = None if r.policy.startswith("baseline:") else _policy_file(r.policy)
+        if path is None:
             continue
         meta = model_metadata(path)
         wall = meta.get("wall_time_s")
@@ -414,8 +441,9 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--no-traces", action="store_true", help="skip the thesis-setting traced episodes (implies fewer figures)")
     p.add_argument("--no-learned", action="store_true", help="baselines only, ignore shipped policies")
-    p.add_argument("--only", nargs="+", default=None, metavar="NAME", help="only these variants / policies (e.g. singular-escape, Polishing/sac)")
-    p.add_argument("--policies-dir", type=Path, default=None, help="where shipped policies are (default agents/policies)")
+    only_help = "only these variants / policies, as js10 list names them (e.g. singular-escape shipped:Polishing-v0/ppo_seed0)"
+    p.add_argument("--only", nargs="+", default=None, metavar="NAME", help=only_help)
+    p.add_argument("--policies-dir", type=Path, default=None, help="score the policies of this folder (<folder>/<stem>.zip) instead of the shipped ones")
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.set_defaults(handler=bench_main)
 

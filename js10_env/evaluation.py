@@ -6,14 +6,18 @@ std (ddof = 1) and a 95 % Student-t confidence interval of the mean. NaN episode
 force_rmse_N without contact) are left out of that metric, and its record says how many were used
 (``n``). ``policy`` is an object with SB3's ``predict`` or a spec string:
 
-* ``baseline:<variant>``: a thesis baseline of :mod:`js10_env.baselines` (its env_kwargs are used, under
-  explicit ones);
+* ``baseline:<variant>``: a thesis baseline of :mod:`js10_env.baselines` (its env_kwargs are
+  used, under explicit ones);
+* ``shipped:<Task>-v<N>/<stem>``: a learned policy shipped with the package
+  (:mod:`js10_env.shipped`; ``js10 list`` names them), with the env kwargs it was trained with;
 * the path of a saved SB3 model (``.zip``); a ``<name>.json`` next to it supplies env_kwargs.
 
-Command line::
+Baseline variants and shipped policies know their env id, so ``env_id`` / ``--env`` may be left
+out for them. Command line::
 
     js10 eval --env JS10/FreeMotion-v0 --policy baseline:freemotion-3dof --episodes 10 --json out.json
-    js10 eval --env JS10/Polishing-v0 --policy agents/policies/Polishing/sac.zip --env-kwargs thesis_setting=true
+    js10 eval --policy shipped:Polishing-v0/ppo_seed0 --env-kwargs thesis_setting=true
+    js10 eval --env JS10/Polishing-v0 --policy runs/Polishing-v0/sac_seed0_20250101-120000/final_model.zip
 """
 
 from __future__ import annotations
@@ -217,6 +221,8 @@ class ResolvedPolicy:
     label: str
     env_kwargs: dict[str, Any]
     factory: Callable[[Any], Policy]
+    env_id: str = ""
+    """The env id it was resolved for."""
 
 
 def _check_env_id(env_id: str) -> None:
@@ -227,10 +233,14 @@ def _check_env_id(env_id: str) -> None:
 
 
 def env_id_for_policy_dir(path: Path) -> str | None:
-    """``agents/policies/<EnvName>/x.zip`` -> ``JS10/<EnvName>-v0`` if that id exists."""
+    """``<dir>/<Task>/x.zip`` -> ``JS10/<Task>-v0``, ``<dir>/<Task>-v<N>/x.zip`` -> ``JS10/<Task>-v<N>``,
+    if that id exists."""
+    import re
+
     from js10_env.registration import ENV_IDS
 
-    guess = f"JS10/{path.parent.name}-v0"
+    folder = Path(path).parent.name
+    guess = f"JS10/{folder}" if re.fullmatch(r".+-v\d+", folder) else f"JS10/{folder}-v0"
     return guess if guess in ENV_IDS else None
 
 
@@ -246,10 +256,14 @@ def model_metadata(path: str | Path) -> dict[str, Any]:
     return data if isinstance(data, dict) else {}
 
 
-def _load_sb3_model(path: Path, meta: Mapping[str, Any]) -> Policy:
+def load_sb3_model(path: str | Path, meta: Mapping[str, Any] | None = None) -> Policy:
+    """A saved SB3 model on the CPU (algorithm from ``meta["algo"]`` or the file); ConfigError if
+    it cannot be loaded."""
+    path = Path(path)
+    meta = meta or {}
     try:
         from js10_env.agents.train import load_model
-    except ImportError:  # agents/ not installed: detect the algorithm ourselves
+    except ImportError:  # js10_env.agents not importable: detect the algorithm ourselves
         load_model = None
     if load_model is not None:
         try:
@@ -271,38 +285,85 @@ def _load_sb3_model(path: Path, meta: Mapping[str, Any]) -> Policy:
     raise ConfigError(f"policy {str(path)!r} could not be loaded as an SB3 model ({'; '.join(errors) or 'unknown algo'})")
 
 
-def resolve_policy(spec: str, env_id: str) -> ResolvedPolicy:
-    """Resolve a policy spec (``baseline:<variant>`` or a saved SB3 model path) for ``env_id``.
+_SPEC_FORMS = "'baseline:<variant>', 'shipped:<Task>-v<N>/<stem>' (see js10 list) or the path of a saved SB3 model"
 
-    Raises ConfigError (unknown variant, env id mismatch) or ModelFileError (missing file), each
-    naming the ``policy`` argument."""
-    _check_env_id(env_id)
+
+def _model_path(spec: str) -> Path:
+    path = Path(spec)
+    if path.is_dir() and (path / "final_model.zip").is_file():  # a training run folder
+        path = path / "final_model.zip"
+    if not path.is_file():
+        hint = ""
+        if not path.suffix and path.with_suffix(".zip").is_file():
+            hint = f" (did you mean {str(path.with_suffix('.zip'))!r}?)"
+        else:
+            from js10_env.shipped import PREFIX, shipped_policies
+
+            if spec.removesuffix(".zip") in shipped_policies():
+                hint = f" (did you mean {PREFIX + spec.removesuffix('.zip')!r}?)"
+        raise ModelFileError(f"policy {spec!r}: no such model file, and not {_SPEC_FORMS}{hint}")
+    return path
+
+
+def policy_env_id(spec: str) -> str | None:
+    """The env id a policy spec runs on: a baseline variant's, a shipped policy's, or the
+    ``env_id`` of a model's ``.json`` (else its folder's, else None). Unknown names raise
+    ConfigError, missing files ModelFileError."""
     if not isinstance(spec, str) or not spec:
-        raise ConfigError(f"policy must be 'baseline:<variant>' or the path of a saved SB3 model, got {spec!r}")
+        raise ConfigError(f"policy must be {_SPEC_FORMS}, got {spec!r}")
+    if spec.startswith("baseline:"):
+        from js10_env.baselines import get_variant
+
+        try:
+            return get_variant(spec.split(":", 1)[1]).env_id
+        except ConfigError as exc:
+            raise ConfigError(f"policy {spec!r}: {exc}") from exc
+    from js10_env.shipped import PREFIX, get_policy
+
+    if spec.startswith(PREFIX):
+        return get_policy(spec).env_id
+    path = _model_path(spec)
+    return model_metadata(path).get("env_id") or env_id_for_policy_dir(path)
+
+
+def resolve_policy(spec: str, env_id: str | None) -> ResolvedPolicy:
+    """Resolve a policy spec (``baseline:<variant>``, ``shipped:<Task>-v<N>/<stem>`` or a saved SB3
+    model path) for ``env_id`` (None: the one the spec names, see :func:`policy_env_id`).
+
+    Raises ConfigError (unknown variant or shipped name, env id mismatch) or ModelFileError
+    (missing file), each naming the ``policy`` argument."""
+    if not isinstance(spec, str) or not spec:
+        raise ConfigError(f"policy must be {_SPEC_FORMS}, got {spec!r}")
+    if env_id is None:
+        env_id = policy_env_id(spec)
+        if env_id is None:
+            raise ConfigError(f"policy {spec!r} does not say which env it runs on (no .json with env_id): give env (--env)")
+    _check_env_id(env_id)
     if spec.startswith("baseline:"):
         name = spec.split(":", 1)[1]
-        try:
-            from js10_env.baselines import BASELINES
-        except ImportError as exc:
-            raise ConfigError(f"policy {spec!r}: the baselines package cannot be imported ({exc})") from exc
+        from js10_env.baselines import BASELINES
+
         if name not in BASELINES:
             raise ConfigError(f"policy {spec!r}: unknown baseline variant {name!r}; known: {sorted(BASELINES)}")
         variant = BASELINES[name]
         if variant.env_id != env_id:
             raise ConfigError(f"policy {spec!r} runs on {variant.env_id}, but env is {env_id}")
-        return ResolvedPolicy(spec, copy.deepcopy(dict(variant.env_kwargs)), variant.make_policy)
-    path = Path(spec)
-    if path.is_dir() and (path / "final_model.zip").is_file():  # a training run folder
-        path = path / "final_model.zip"
-    if not path.is_file():
-        hint = "" if path.suffix or not path.with_suffix(".zip").is_file() else f" (did you mean {str(path.with_suffix('.zip'))!r}?)"
-        raise ModelFileError(f"policy {spec!r}: no such model file and not 'baseline:<variant>'{hint}")
+        return ResolvedPolicy(spec, copy.deepcopy(dict(variant.env_kwargs)), variant.make_policy, env_id)
+    from js10_env.shipped import PREFIX, get_policy
+
+    if spec.startswith(PREFIX):
+        shipped = get_policy(spec)
+        if shipped.env_id != env_id:
+            raise ConfigError(f"policy {spec!r} was trained on {shipped.env_id}, but env is {env_id}")
+        model = load_sb3_model(shipped.path, shipped.metadata)
+        return ResolvedPolicy(shipped.spec, shipped.env_kwargs, lambda env: model, env_id)
+    path = _model_path(spec)
     meta = model_metadata(path)
     meta_env = meta.get("env_id") or env_id_for_policy_dir(path)
     if meta.get("env_id") and meta_env != env_id:
         raise ConfigError(f"policy {spec!r} was trained on {meta_env}, but env is {env_id}")
-    model = _load_sb3_model(path, meta)
-    return ResolvedPolicy(spec, dict(meta.get("env_kwargs") or {}), lambda env: model)
+    model = load_sb3_model(path, meta)
+    return ResolvedPolicy(spec, dict(meta.get("env_kwargs") or {}), lambda env: model, env_id)
 
 
 # ---------------------------------------------------------------------------- evaluation
@@ -339,7 +400,7 @@ def run_episode(
 
 
 def evaluate(
-    env_id: str,
+    env_id: str | None,
     policy: Policy | str,
     episodes: int = 10,
     seed: int = DEFAULT_SEED,
@@ -352,12 +413,17 @@ def evaluate(
     """Run ``episodes`` episodes of ``policy`` on ``env_id`` (episode i from ``reset(seed=seed + i)``).
 
     ``policy`` is an object with ``predict`` or a spec string (see the module docstring); a
-    spec's env kwargs are merged under ``env_kwargs``. The record also holds each episode's
-    return (``episode_return``) and length (``episode_steps``) as metrics."""
+    spec's env kwargs are merged under ``env_kwargs``. ``env_id`` may be None for a spec that
+    names its env (``baseline:``, ``shipped:``, a model with its ``.json``). The record also holds
+    each episode's return (``episode_return``) and length (``episode_steps``) as metrics."""
     import gymnasium as gym
 
     import js10_env  # noqa: F401 - registers the ids
 
+    if env_id is None and isinstance(policy, str):
+        env_id = policy_env_id(policy)
+        if env_id is None:
+            raise ConfigError(f"policy {policy!r} does not say which env it runs on (no .json with env_id): give env_id")
     _check_env_id(env_id)
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ConfigError(f"episodes must be an int >= 1, got {episodes!r}")
@@ -576,8 +642,8 @@ def episode_line(label: str, i: int, n: int, m: Mapping[str, float], env_id: str
 
 def add_eval_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``js10 eval``."""
-    p.add_argument("--env", required=True, help="env id, e.g. JS10/FreeMotion-v0")
-    p.add_argument("--policy", required=True, help="baseline:<variant> or the path of a saved SB3 model (.zip)")
+    p.add_argument("--env", default=None, help="env id, e.g. JS10/FreeMotion-v0 (default: the one the policy names; see js10 list)")
+    p.add_argument("--policy", required=True, help="baseline:<variant>, shipped:<Task>-v<N>/<stem> or the path of a saved SB3 model (.zip)")
     p.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"first evaluation seed; episode i uses seed + i (default {DEFAULT_SEED})")
     p.add_argument("--json", type=Path, default=None, help="write the JSON record here ('-' for stdout)")
@@ -596,12 +662,15 @@ def eval_main(args: argparse.Namespace) -> int:
     try:
         kwargs = parse_env_kwargs(args.env_kwargs)
         label = args.policy
+        env_id = args.env if args.env is not None else policy_env_id(args.policy)
+        if env_id is None:
+            raise ConfigError(f"--policy {args.policy!r} does not say which env it runs on (no .json with env_id): give --env")
 
         def progress(i: int, n: int, m: dict[str, float]) -> None:
             if not args.quiet:
-                console.print(episode_line(label, i, n, m, args.env), highlight=False)
+                console.print(episode_line(label, i, n, m, env_id), highlight=False)
 
-        result = evaluate(args.env, args.policy, args.episodes, args.seed, kwargs, not args.stochastic, progress=progress)
+        result = evaluate(env_id, args.policy, args.episodes, args.seed, kwargs, not args.stochastic, progress=progress)
     except (Js10Error, FileNotFoundError) as exc:
         print(f"js10 eval: error: {exc}", file=sys.stderr)
         return 2
