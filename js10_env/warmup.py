@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -98,7 +99,9 @@ def warmup(env_ids: Sequence[str] | None = None, steps: int = 5, log: Callable[[
     for env_id in ids:
         before = _counts()
         t0 = time.perf_counter()
-        env = gym.make(env_id)
+        with warnings.catch_warnings():  # gymnasium's "v0 is out of date" once a v1 exists: building v0 is the point here
+            warnings.filterwarnings("ignore", message=".*is out of date.*")
+            env = gym.make(env_id)
         try:
             env.reset(seed=0)
             env.action_space.seed(0)
