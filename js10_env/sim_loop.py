@@ -40,6 +40,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from js10_env import _numba_cache  # noqa: F401  (numba's cache dir, keyed by the kernel sources: before any kernel is defined)
 from js10_env.chain import chain_terms
 from js10_env.control.kernels import (
     HAVE_NUMBA,

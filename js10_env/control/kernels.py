@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from js10_env import _numba_cache  # noqa: F401  (numba's cache dir, keyed by the kernel sources: before any kernel is defined)
+
 try:
     if os.environ.get("JS10_NO_NUMBA", "") not in ("", "0"):
         raise ImportError("disabled by JS10_NO_NUMBA")
