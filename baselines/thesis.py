@@ -161,8 +161,10 @@ BASELINES: dict[str, BaselineVariant] = {v.name: v for v in _VARIANTS}
 
 
 def variants_for(env_id: str) -> list[BaselineVariant]:
-    """The baseline variants that run on ``env_id`` (empty if none)."""
-    return [v for v in _VARIANTS if v.env_id == env_id]
+    """The baseline variants that run on ``env_id`` (empty if none): a variant is defined on its
+    task's v0 id and runs unchanged on every version of that task (v1 has the same actions)."""
+    task = env_id.rsplit("-", 1)[0]
+    return [v for v in _VARIANTS if v.env_id.rsplit("-", 1)[0] == task]
 
 
 def get_variant(name: str) -> BaselineVariant:

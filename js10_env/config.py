@@ -15,6 +15,7 @@ from typing import Any, Literal
 from js10_env.arm import PlantEffects
 from js10_env.control.osc import OSCConfig
 from js10_env.errors import ConfigError
+from js10_env.randomization import PlantParameters, PlantRanges, named_plant
 
 ActionMode = Literal["variable_impedance", "fixed_gains"]
 ACTION_MODES: tuple[str, ...] = ("variable_impedance", "fixed_gains")
@@ -40,6 +41,15 @@ class EnvConfig:
     """A plant equal to the analytic model (no friction, damping, payload error, F/T noise)."""
     plant_effects: PlantEffects | None = None
     """Explicit unmodelled effects of the plant (overrides ``exact_plant``)."""
+    plant_randomization: bool = False
+    """Draw a new plant at every reset from ``plant_ranges`` (the ``-v1`` tasks; see
+    :mod:`js10_env.randomization`); the analytic model stays the nominal one. ``plant``,
+    ``plant_effects`` or ``exact_plant`` fix one plant instead."""
+    plant_ranges: PlantRanges | None = None
+    """The plant distribution of ``plant_randomization`` (default :class:`PlantRanges`)."""
+    plant: PlantParameters | str | None = None
+    """One fixed plant: a :class:`PlantParameters`, ``"nominal"`` or the name of an OOD plant
+    (:data:`~js10_env.randomization.OOD_PLANTS`); it turns ``plant_randomization`` off."""
     d1: float = 0.49
     """Base height (m), between 0.2 and 1.0."""
     frame_skip: int = 20
@@ -120,7 +130,7 @@ class EnvConfig:
         _choice("model_dynamics", self.model_dynamics, MODEL_DYNAMICS)
         if self.render_mode is not None:
             _choice("render_mode", self.render_mode, RENDER_MODES)
-        for name in ("thesis_setting", "exact_plant", "obstacle_avoidance", "terminate_on_collision", "record_trace"):
+        for name in ("thesis_setting", "exact_plant", "plant_randomization", "obstacle_avoidance", "terminate_on_collision", "record_trace"):
             _boolean(name, getattr(self, name))
         _integer("task_dof", self.task_dof, 3, 6)
         if self.task_dof not in (3, 6) or (self.task != "FreeMotion" and self.task_dof != 3):
@@ -144,11 +154,34 @@ class EnvConfig:
             raise ConfigError(f"approach_threshold must lie within approach_threshold_range {self.approach_threshold_range!r}, got {self.approach_threshold!r}")
         if self.plant_effects is not None and not isinstance(self.plant_effects, PlantEffects):
             raise ConfigError(f"plant_effects must be a PlantEffects or None, got {type(self.plant_effects).__name__}")
+        self._check_plant()
         if self.residual_base is not None and not isinstance(self.residual_base, dict):
             raise ConfigError(f"residual_base must be a dict of action_for's arguments or None, got {self.residual_base!r}")
         if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
             raise ConfigError(f"reward_weights must be a dict of term name -> weight or None, got {self.reward_weights!r}")
         object.__setattr__(self, "osc", self.osc_config())
+
+    def _check_plant(self) -> None:
+        if self.plant_ranges is not None and not isinstance(self.plant_ranges, PlantRanges):
+            raise ConfigError(f"plant_ranges must be a PlantRanges or None, got {type(self.plant_ranges).__name__}")
+        if self.plant is None:
+            return
+        if isinstance(self.plant, str):
+            object.__setattr__(self, "plant", named_plant(self.plant))
+        elif not isinstance(self.plant, PlantParameters):
+            raise ConfigError(f"plant must be a PlantParameters, 'nominal', an OOD plant's name or None, got {self.plant!r}")
+        if self.plant_effects is not None or self.exact_plant:
+            raise ConfigError("give one plant: plant, plant_effects or exact_plant, not several")
+
+    def plant_source(self) -> tuple[str, PlantParameters | PlantRanges | None]:
+        """Where each episode's plant comes from: ``("effects", None)`` (built once from
+        :meth:`effects`, as the v0 tasks), ``("fixed", PlantParameters)`` or
+        ``("randomized", PlantRanges)``."""
+        if isinstance(self.plant, PlantParameters):
+            return "fixed", self.plant
+        if self.plant_randomization and self.plant_effects is None and not self.exact_plant:
+            return "randomized", self.plant_ranges or PlantRanges()
+        return "effects", None
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:

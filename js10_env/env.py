@@ -33,6 +33,7 @@ from js10_env.observation import NEAR_GAP_SCALE, OBS_LAYOUT, OBS_SIZE, Observati
 from js10_env.obstacle import LinkSegment, ObstaclePotential, link_segments
 from js10_env.physics import PhysicsLoop
 from js10_env.plant import Plant
+from js10_env.randomization import PlantParameters
 from js10_env.references import ReferenceTable
 from js10_env.rendering import SceneRenderer
 from js10_env.tasks import TASKS, Task
@@ -85,6 +86,11 @@ class JS10Env(gym.Env):
         self.obstacle_potential = self._obstacle_potential()
         self.tracer = TraceRecorder(self.is_polishing, len(self.task.task_axes) == 6) if cfg.record_trace else None
         self.physics = PhysicsLoop(cfg, self.task, self.plant, self.model, self.controller, self.references, self.obstacle_potential, self.tracer)
+        self.plant_kind, source = cfg.plant_source()
+        self.plant_parameters = source if isinstance(source, PlantParameters) else PlantParameters.from_effects(self.plant.effects)
+        """The present episode's plant (drawn at reset with ``plant_randomization``)."""
+        if self.plant_kind == "fixed":
+            self._apply_plant(self.plant_parameters)
         self.physics_loop = self.physics.kind
         """The physics loop in use (``compiled`` or ``per_step``); see ``EnvConfig.physics_loop``."""
         self.observer = ObservationBuilder(self.task, self.controller, self.is_polishing)
@@ -109,6 +115,11 @@ class JS10Env(gym.Env):
                 raise ConfigError(f"reward_weights[{name!r}] must be a finite number, got {weight!r}")
         return out
 
+    def _apply_plant(self, params: PlantParameters) -> None:
+        self.plant_parameters = params
+        self.plant.apply_parameters(params)
+        self.physics.set_plant(params)
+
     def _obstacle_potential(self) -> ObstaclePotential | None:
         if self.task.name != "ObstacleCircling":
             return None
@@ -122,6 +133,8 @@ class JS10Env(gym.Env):
             raise ConfigError(f"options are not supported, got {sorted(options)}")
         task = self.task
         task.reset(self.np_random)
+        if self.plant_kind == "randomized":
+            self._apply_plant(self.config.plant_source()[1].sample(self.np_random))  # type: ignore[union-attr]
         q0 = solve_ik(self.model, task.start_position(), task.rotation if len(task.task_axes) == 6 else None, task.q_seed)
         self.q_start = q0.copy()
         self._place_scene(q0)
@@ -139,7 +152,7 @@ class JS10Env(gym.Env):
             self._trace_policy_step()
         obs = self._observation()
         self._last_obs = obs
-        return obs, {"task": task.name}
+        return obs, {"task": task.name, "plant": self.plant_parameters.as_dict()}
 
     def _place_scene(self, q0: np.ndarray) -> None:
         """The plant at rest at ``q0``, the workpiece and the obstacle where the task put them."""

@@ -68,6 +68,9 @@ class PhysicsLoop:
         effects = plant.effects
         self.ft_noise = np.array([effects.ft_force_noise] * 3 + [effects.ft_torque_noise] * 3)
         self.has_ft_noise = bool(self.ft_noise.any())
+        self.ft_drift: np.ndarray | None = None
+        """Rate of the F/T bias after the tare (N/s, N m/s), or None (no drift)."""
+        self._tare0 = np.zeros(6)
         self._loop = self._compiled_inputs(config.physics_loop)
         self.kind = "compiled" if self._loop is not None else "per_step"
         """The physics loop in use (``compiled`` or ``per_step``)."""
@@ -160,6 +163,24 @@ class PhysicsLoop:
             "views": (d.qpos, d.qvel, d.ctrl, d.sensordata, self._warning_counts),  # MjData's, fixed in memory for its lifetime
         }  # fmt: skip
 
+    def set_plant(self, params: Any) -> None:
+        """The sensor side of a :class:`~js10_env.randomization.PlantParameters` (the plant has
+        taken the rest, :meth:`Plant.apply_parameters <js10_env.plant.Plant.apply_parameters>`):
+        F/T noise, F/T bias drift, and the pad friction in the compiled loop's inputs."""
+        self.ft_noise = np.array([params.ft_force_noise] * 3 + [params.ft_torque_noise] * 3)
+        self.has_ft_noise = bool(self.ft_noise.any())
+        drift = np.asarray(params.ft_bias_drift, dtype=float)
+        self.ft_drift = drift if drift.any() else None
+        if self._loop is not None and self.plant.surface_friction is not None:
+            self._loop["floats"][sim_loop.F_MU] = self.plant.surface_friction.mu
+
+    def _drift_tare(self) -> None:
+        """The tare less the bias the sensor has drifted by since it was tared (a bias that
+        grows linearly with time, held over each policy step)."""
+        self.ft_tare = self._tare0 - self.ft_drift * self.time  # type: ignore[operator]
+        if self.workspace is not None:
+            self.ws["ft_tare"][:] = self.ft_tare
+
     # ------------------------------------------------------------------ episode start
     def reset(self, q0: np.ndarray) -> ModelState:
         """The model state at rest at ``q0`` (the plant already reset there), the F/T tared."""
@@ -167,6 +188,7 @@ class PhysicsLoop:
         self.physics_step_count = 0
         self.state = self.model.update(q0, np.zeros(6), check=False, out=self.ws_state)
         self._tare_with_static_tool()
+        self._tare0 = self.ft_tare.copy()
         if self.workspace is not None:
             self.ws["ft_tare"][:] = self.ft_tare
         # the F/T reading; on the compiled path the workspace's, which physics_step updates at
@@ -208,6 +230,8 @@ class PhysicsLoop:
         """``frame_skip`` physics steps under ``command``; returns the steps' measurements (None
         if no step was valid) and whether the episode ended (:attr:`terminated_reason`)."""
         n_steps = self.frame_skip
+        if self.ft_drift is not None:
+            self._drift_tare()
         times, ref_pos, vel6, acc6 = self.references.physics(self.physics_step_count)
         target_pos = ref_pos + command.offsets[:3]
         noise = rng.standard_normal((n_steps, 6)) * self.ft_noise if self.polishing and self.has_ft_noise else None

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -107,6 +108,33 @@ class Plant:
         self.surface_normal_force = 0.0
         """Their total normal force (N): the true contact force of the surface on the pad."""
         self.arm_geoms = {i for i in range(self.model.ngeom) if int(self.model.geom_bodyid[i]) != 0 and int(self.model.geom_contype[i]) & 1}
+
+    def apply_parameters(self, params: Any) -> None:
+        """Set the unmodelled effects of ``params`` (a
+        :class:`~js10_env.randomization.PlantParameters`) in the model, in place: joint damping
+        and friction, the payload body's mass, centre and inertia (a solid sphere of the pad's
+        radius), the workpiece's contact time constant and the pad friction; then MuJoCo's
+        derived constants (``mj_setConst``). Call before :meth:`reset`."""
+        m = self.model
+        dofs = m.jnt_dofadr[self.joint_ids]
+        m.dof_damping[dofs] = params.joint_damping
+        m.dof_frictionloss[dofs] = params.joint_friction
+        payload = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "payload_error")
+        if payload < 0:
+            if params.payload_mass > 0:
+                raise ConfigError("this plant was built without a payload body (payload_error 0): it cannot take a payload")
+        else:
+            r = self.spec.tool.pad_radius if self.spec.tool is not None else 0.0
+            m.body_mass[payload] = params.payload_mass
+            m.body_ipos[payload] = params.payload_offset
+            m.body_inertia[payload] = 0.4 * params.payload_mass * r * r
+        if self.surface_friction is not None:
+            m.geom_solref[self._friction_geoms[0], 0] = params.surface_timeconst
+            self.surface_friction = replace(self.surface_friction, mu=params.surface_friction)
+        mujoco.mj_setConst(m, self.data)
+        self.effects = PlantEffects(
+            tuple(params.joint_damping), tuple(params.joint_friction), params.payload_mass, params.ft_force_noise, params.ft_torque_noise
+        )
 
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Set the joint state and recompute derived quantities."""

@@ -1,4 +1,10 @@
-"""Registration of the JS10/<Task>-v0 ids with Gymnasium (on import and via entry point)."""
+"""Registration of the JS10/<Task>-v0 and -v1 ids with Gymnasium (on import and via entry point).
+
+- ``-v0``: one fixed plant (``PlantEffects()``), frozen: the same episodes to the bit as when
+  the v0 scores were published (``tests/test_episode_digests.py``).
+- ``-v1``: a new plant per episode from :class:`~js10_env.randomization.PlantRanges`
+  (``plant_randomization=True``); everything else as v0.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +12,21 @@ import gymnasium as gym
 
 from js10_env.tasks import TASKS
 
-ENV_IDS: tuple[str, ...] = tuple(f"JS10/{name}-v0" for name in TASKS)
+V0_IDS: tuple[str, ...] = tuple(f"JS10/{name}-v0" for name in TASKS)
+V1_IDS: tuple[str, ...] = tuple(f"JS10/{name}-v1" for name in TASKS)
+ENV_IDS: tuple[str, ...] = V0_IDS + V1_IDS
+"""Every registered id: the v0 ids, then the v1 ids."""
+VERSION_KWARGS: dict[str, dict[str, object]] = {"v0": {}, "v1": {"plant_randomization": True}}
+"""The env kwargs that make each version."""
 
 
 def register_envs() -> None:
-    """Register every task once; the registered max_episode_steps equals the task duration."""
+    """Register every task and version once; max_episode_steps equals the task duration."""
     from js10_env.env import JS10Env
 
     for name, task_cls in TASKS.items():
-        env_id = f"JS10/{name}-v0"
-        if env_id in gym.registry:
-            continue
         steps = int(round(task_cls.duration / (0.001 * 20)))
-        gym.register(id=env_id, entry_point=JS10Env, kwargs={"task": name}, max_episode_steps=steps)
+        for version, kwargs in VERSION_KWARGS.items():
+            env_id = f"JS10/{name}-{version}"
+            if env_id not in gym.registry:
+                gym.register(id=env_id, entry_point=JS10Env, kwargs={"task": name, **kwargs}, max_episode_steps=steps)

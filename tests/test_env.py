@@ -13,11 +13,13 @@ from js10_env.env import OBS_SIZE, JS10Env
 from js10_env.errors import ConfigError
 
 CASES = [("JS10/FreeMotion-v0", {}), ("JS10/FreeMotion-v0", {"task_dof": 6}), ("JS10/SingularApproach-v0", {}),
-         ("JS10/ObstacleCircling-v0", {}), ("JS10/Polishing-v0", {})]
+         ("JS10/ObstacleCircling-v0", {}), ("JS10/Polishing-v0", {}), ("JS10/FreeMotion-v1", {}), ("JS10/SingularApproach-v1", {}),
+         ("JS10/ObstacleCircling-v1", {}), ("JS10/Polishing-v1", {})]
 
 
 def test_ids_are_registered() -> None:
-    assert set(js10_env.ENV_IDS) == {f"JS10/{n}-v0" for n in ("FreeMotion", "SingularApproach", "ObstacleCircling", "Polishing")}
+    tasks = ("FreeMotion", "SingularApproach", "ObstacleCircling", "Polishing")
+    assert list(js10_env.ENV_IDS) == [f"JS10/{n}-{v}" for v in ("v0", "v1") for n in tasks]
     for env_id in js10_env.ENV_IDS:
         env = gym.make(env_id)
         assert env.spec.max_episode_steps == env.unwrapped.max_steps

@@ -36,7 +36,7 @@ JS10/FreeMotion-v0: &ppo-defaults
 
 # The stiffness residual reaches k_p 40 (scale 1): a policy that lowers k_p while the step's error
 # is large keeps joint 2 off its torque limit (the peak-torque metric, the saturation reward).
-JS10/SingularApproach-v0:
+JS10/SingularApproach-v0: &ppo-singular
   <<: *ppo-defaults
   n_timesteps: 150000
   env_kwargs: {residual_base: {kp: 400.0}, residual_scale: [0.25, 0.25, 0.25, 1.0, 1.0, 1.0, 0.5]}
@@ -45,7 +45,7 @@ JS10/SingularApproach-v0:
 # episode in ten at a joint limit or the obstacle, and the action space cannot reach the null
 # space), k_o and its gain as in baselines/thesis.py's obstacle-on-joint-limits; the policy
 # learns feed-forward offsets (+-2 mm) and the damping ratio, as on FreeMotion.
-JS10/ObstacleCircling-v0:
+JS10/ObstacleCircling-v0: &ppo-obstacle
   <<: *ppo-defaults
   n_timesteps: 150000
   env_kwargs:
@@ -54,7 +54,7 @@ JS10/ObstacleCircling-v0:
     residual_base: {kp: 2500.0}
     residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]
 
-JS10/Polishing-v0:
+JS10/Polishing-v0: &ppo-polishing
   <<: *ppo-defaults
   n_timesteps: 300000
   gamma: 0.99
@@ -93,3 +93,18 @@ JS10/Polishing-v0:
     residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
     residual_scale: [0.025, 0.025, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
     reward_weights: {impact: 4.0, force: 4.0, approach_time: 2.0, path: 20.0}
+
+# -v1 (a new plant per episode, js10_env/randomization.py): the v0 settings, first as they are, so
+# that what the randomization changes is measured on its own. The policy sees what a real robot
+# measures (joint state, F/T, the reference), never the sampled plant.
+JS10/FreeMotion-v1:
+  <<: *ppo-defaults
+
+JS10/SingularApproach-v1:
+  <<: *ppo-singular
+
+JS10/ObstacleCircling-v1:
+  <<: *ppo-obstacle
+
+JS10/Polishing-v1:
+  <<: *ppo-polishing
