@@ -3,11 +3,17 @@ shipped learned policy (``shipped:<Task>-v<N>/<stem>``, :mod:`js10_env.shipped`)
 :func:`js10_env.evaluation.evaluate` on its task, then one traced episode per baseline variant in
 the thesis's exact setting for the figures.
 
-Writes into ``--out`` (default ``results/``): ``results.json`` (a list of eval records),
-``results.md`` (the score tables), ``thesis_setting.json`` (the traced runs' records),
-``traces/<variant>.npz`` (redrawn by ``js10 plot``) and the figures (PNG). ``--readme README.md``
-replaces the text between ``<!-- js10-bench:start -->`` and ``<!-- js10-bench:end -->`` in that file
-with results.md, so the README's table is regenerated, never typed in::
+On plants they never saw (the ``-v1`` ids): the best thesis variant of each task and every
+shipped ``-v1`` policy on the three evaluation splits (``nominal``, ``randomized``, one ``ood``
+row per plant outside the training ranges; :func:`js10_env.evaluation.split_rows`), with a
+verdict per split: beat it on nominal and randomized, no worse than it on every OOD plant.
+
+Writes into ``--out`` (default ``results/``): ``results.json`` (a list of eval records, each with
+its ``split`` and ``plant``), ``results.md`` (every metric), ``summary.md`` (the primary metrics
+and the verdicts), ``thesis_setting.json`` (the traced runs' records), ``traces/<variant>.npz``
+(redrawn by ``js10 plot``) and the figures (PNG). ``--readme README.md`` replaces the text
+between ``<!-- js10-bench:start -->`` and ``<!-- js10-bench:end -->`` in that file with
+summary.md, so the README's table is regenerated, never typed in::
 
     js10 bench                       # 10 episodes per policy, results/ and figures
     js10 bench --readme README.md    # and regenerate the README table
@@ -21,6 +27,7 @@ prefix), a learned policy's ``<folder>/<stem>`` or its path.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -56,6 +63,14 @@ class BenchJob:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     aliases: tuple[str, ...] = ()
     """Other names ``--only`` knows it by."""
+    split: str = ""
+    """The evaluation split of a ``-v1`` row (``nominal``, ``randomized``, ``ood``), else ""."""
+    plant: str = ""
+    """The OOD plant of an ``ood`` row, else ""."""
+
+    @property
+    def key(self) -> tuple[str, str, str, str]:
+        return (self.env_id, self.spec, self.split, self.plant)
 
 
 def default_policies_dir() -> Path:
@@ -102,11 +117,12 @@ def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = No
     (variant names with or without ``baseline:``, ``shipped:<Task>-v<N>/<stem>`` with or without
     the prefix, ``<folder>/<stem>`` of a learned policy, or its path). Unknown names raise."""
     from js10_env.baselines import BASELINES
-    from js10_env.registration import ENV_IDS
+    from js10_env.registration import ENV_IDS, V0_IDS, V1_IDS
 
     jobs = [BenchJob(v.env_id, f"baseline:{v.name}", v.name, trace=True) for v in BASELINES.values()]
-    if learned:
-        jobs += discover_policies(policies_dir)
+    found = discover_policies(policies_dir) if learned else []
+    jobs += [j for j in found if j.env_id in V0_IDS]
+    jobs += split_jobs([j for j in found if j.env_id in V1_IDS])
     order = {e: i for i, e in enumerate(ENV_IDS)}
     jobs.sort(key=lambda j: (order.get(j.env_id, len(order)), not j.spec.startswith("baseline:")))
     if only:
@@ -117,6 +133,34 @@ def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = No
         wanted = {keys[o].spec for o in only}
         jobs = [j for j in jobs if j.spec in wanted]
     return jobs
+
+
+def split_jobs(learned: Sequence[BenchJob]) -> list[BenchJob]:
+    """The ``-v1`` rows: on every v1 id, the best thesis variant (and the scripted variant
+    beyond the thesis that is also compared) and each learned ``-v1`` policy, on every row of
+    the three evaluation splits (:func:`~js10_env.evaluation.split_rows`)."""
+    from js10_env.evaluation import split_rows
+    from js10_env.randomization import SPLITS
+    from js10_env.registration import V1_IDS
+
+    jobs = []
+    for env_id in V1_IDS:
+        v0 = _v0_id(env_id)
+        task = env_id.split("/", 1)[1].rsplit("-", 1)[0]
+        specs = [(BEAT_CRITERIA[v0][0], BEAT_CRITERIA[v0][0].split(":", 1)[1], ())]
+        if v0 in ALSO_COMPARED:
+            specs.append((ALSO_COMPARED[v0], ALSO_COMPARED[v0].split(":", 1)[1], ()))
+        specs += [(j.spec, j.name, j.aliases) for j in learned if j.env_id == env_id]
+        for spec, name, aliases in specs:
+            for split in SPLITS:
+                for plant, kwargs in split_rows(split, task):
+                    jobs.append(BenchJob(env_id, spec, name, env_kwargs=kwargs, aliases=aliases, split=split, plant=plant))
+    return jobs
+
+
+def _v0_id(env_id: str) -> str:
+    """The v0 id of ``env_id``'s task (the criteria and primary metrics are per task)."""
+    return env_id.rsplit("-", 1)[0] + "-v0"
 
 
 def replace_readme_section(readme: str | Path, content: str) -> None:
@@ -152,7 +196,9 @@ def _run_job(job: BenchJob, episodes: int, seed: int, log: Callable[[str], None]
         if log is not None:
             log(episode_line(job.spec, i, n, m, job.env_id))
 
-    return evaluate(job.env_id, job.spec, episodes, seed, job.env_kwargs or None, progress=progress)
+    record = evaluate(job.env_id, job.spec, episodes, seed, job.env_kwargs or None, progress=progress)
+    record.split, record.plant = job.split, job.plant
+    return record
 
 
 def _run_trace(job: BenchJob, seed: int) -> EvalResult:
@@ -202,6 +248,19 @@ def pool_seeds(records: Sequence[EvalResult]) -> list[EvalResult]:
                 wall_time_s=sum(m.wall_time_s for m in members),
             )
         )
+    return out
+
+
+def pool_by_row(records: Sequence[EvalResult]) -> list[EvalResult]:
+    """:func:`pool_seeds` within each (split, plant) row group, order kept."""
+    groups: dict[tuple[str, str], list[EvalResult]] = {}
+    for r in records:
+        groups.setdefault((r.split, r.plant), []).append(r)
+    out: list[EvalResult] = []
+    for (split, plant), members in groups.items():
+        for r in pool_seeds(members):
+            r.split, r.plant = split, plant
+            out.append(r)
     return out
 
 
@@ -311,8 +370,116 @@ def learned_markdown(records: Sequence[EvalResult]) -> str:
     return "#### How the learned policies were trained\n\n" + head + "\n".join(rows) + "\n"
 
 
-def results_markdown(records: Sequence[EvalResult], command: str, figures: Sequence[Path] = (), thesis: Sequence[EvalResult] = ()) -> str:
-    """results.md: a note on how it was made, the score tables, the thesis-setting runs, the figure list."""
+def _no_worse(metric: str, rule: str, learned: dict[str, float], base: dict[str, float]) -> bool:
+    """The OOD criterion: the learned mean no worse than the baseline's by more than the larger
+    of 10 % of it and the metric's absolute tolerance (:data:`OOD_TOLERANCE`)."""
+    tol = max(0.1 * abs(base["mean"]), next((t for suffix, t in OOD_TOLERANCE if metric.endswith(suffix)), 0.0))
+    if rule == "at_least":  # higher is better
+        return learned["mean"] >= base["mean"] - tol
+    if rule == "zero":  # a count: no more than the baseline's
+        return learned["mean"] <= base["mean"]
+    return learned["mean"] <= base["mean"] + tol
+
+
+#: Absolute tolerances of the OOD criterion by metric-name suffix (the issue's: 0.05 mm tracking,
+#: 0.02 s time, 2 N impact, 0.1 N force RMSE, 10 N m torque).
+OOD_TOLERANCE: tuple[tuple[str, float], ...] = (("_mm", 0.05), ("_s", 0.02), ("impact_peak_N", 2.0), ("force_rmse_N", 0.1), ("_Nm", 10.0))
+
+
+def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, str]], ood: bool) -> tuple[list[str], bool]:
+    """One verdict row's cells and whether every criterion holds."""
+    cells, ok = [], True
+    for metric, rule in criteria:
+        lm, bm = r.metrics.get(metric), base.metrics.get(metric)
+        if not lm or not bm or any(math.isnan(float(lm.get(k, math.nan))) for k in ("mean", "ci95_low", "ci95_high")):
+            cells.append(f"{metric}: n/a")
+            ok = False
+            continue
+        if int(lm.get("n", r.episodes)) < r.episodes:
+            cells.append(f"{metric}: defined in {int(lm.get('n', 0))} of {r.episodes} episodes NO")
+            ok = False
+            continue
+        met = _no_worse(metric, rule, lm, bm) if ood else _criterion_met(rule, lm, bm)
+        ok &= met
+        shown = "no worse" if ood else rule.replace("_", " ")
+        cells.append(f"{metric} ({shown}): {lm['mean']:.4g} vs {bm['mean']:.4g} {'yes' if met else 'NO'}")
+    if ood:
+        ended, base_ended = r.metrics.get("terminated", {}).get("mean", 0.0), base.metrics.get("terminated", {}).get("mean", 0.0)
+        early = ended > 0 and base_ended == 0
+        ok &= not early
+        cells.append(f"ended early: {ended:.2g} vs {base_ended:.2g} {'NO' if early else 'yes'}")
+    return cells, ok
+
+
+def split_verdict_markdown(records: Sequence[EvalResult]) -> str:
+    """Per v1 task and split (and OOD plant): does the learned v1 policy (pooled over its seeds)
+    beat the best thesis variant (nominal, randomized: the v0 criteria) or stay no worse than it
+    (ood)? Computed from the records; a task without a learned v1 policy says so."""
+    from js10_env.randomization import SPLITS
+    from js10_env.registration import V1_IDS
+
+    lines: list[str] = []
+    for env_id in V1_IDS:
+        base_spec, criteria = BEAT_CRITERIA[_v0_id(env_id)]
+        rows = [r for r in records if r.env_id == env_id]
+        if not rows:
+            continue
+        learned_any = [r for r in rows if not r.policy.startswith("baseline:")]
+        if not learned_any:
+            lines.append(f"| {env_id} | all | no learned -v1 policy shipped | **not shown** |")
+            continue
+        for split in SPLITS:
+            for plant in dict.fromkeys(r.plant for r in rows if r.split == split):
+                group = [r for r in rows if r.split == split and r.plant == plant]
+                base = next((r for r in group if r.policy == base_spec), None)
+                learned = [r for r in group if not r.policy.startswith("baseline:")]
+                candidates = [r for r in learned if r.policy.endswith("seeds pooled)")] or learned
+                for r in candidates if base is not None else []:
+                    cells, ok = _row_cells(r, base, criteria, split == "ood")
+                    verdict = ("no worse" if ok else "**worse**") if split == "ood" else ("**beats it**" if ok else "**does not beat it**")
+                    where = f"{split}" + (f" `{plant}`" if plant else "")
+                    lines.append(f"| {env_id} | {where} | `{r.policy}` vs `{base_spec}`: {'; '.join(cells)} | {verdict} |")
+    if not lines:
+        return ""
+    head = "| task | split | learned vs best thesis variant (learned vs baseline mean) | verdict |\n|---|---|---|---|\n"
+    return "#### On plants they never saw: the -v1 verdicts\n\n" + head + "\n".join(lines) + "\n"
+
+
+def splits_markdown(records: Sequence[EvalResult], which: str = "primary") -> str:
+    """The -v1 score tables: one per split and task; the OOD table has a row per policy and plant."""
+    from js10_env.randomization import SPLITS
+
+    out: list[str] = []
+    for split in SPLITS:
+        recs = [r for r in records if r.split == split]
+        if not recs:
+            continue
+        if split == "ood":
+            recs = [dataclasses.replace(r, policy=f"{r.policy} @ {r.plant}") for r in recs]
+        title = {"nominal": "the fixed default plant", "randomized": "a new plant per episode", "ood": "plants outside the training ranges"}[split]
+        out.append(markdown_table(recs, which=which, heading_level=4, title_suffix=f", split `{split}` ({title})", notes=False).rstrip())
+    return "\n\n".join(out) + "\n" if out else ""
+
+
+def summary_markdown(records: Sequence[EvalResult], command: str, split_records: Sequence[EvalResult] = ()) -> str:
+    """The README's score block: the primary metrics per task, the verdicts (v0 and per v1
+    split), how the learned policies were trained; results.md has every metric."""
+    lines = [
+        f"Generated by `{command}` (do not edit by hand: rerun it); every metric in `results/results.md`. "
+        "Cells are mean [95 % Student-t CI of the mean] over the same evaluation seeds.",
+        "",
+        markdown_table(records, which="primary", heading_level=4, notes=False).rstrip(),
+    ]
+    for part in (verdict_markdown(records), splits_markdown(split_records), split_verdict_markdown(split_records), learned_markdown(records)):
+        if part:
+            lines += ["", part.rstrip()]
+    return "\n".join(lines) + "\n"
+
+
+def results_markdown(
+    records: Sequence[EvalResult], command: str, figures: Sequence[Path] = (), thesis: Sequence[EvalResult] = (), split_records: Sequence[EvalResult] = ()
+) -> str:
+    """results.md: a note on how it was made, the score tables, the v1 splits, the thesis-setting runs, the figure list."""
     lines = [
         f"Generated by `{command}` (do not edit by hand: rerun it). Each policy runs on its own task's "
         "randomized setting on the same evaluation seeds; cells are mean [95 % Student-t CI of the mean]; "
@@ -324,9 +491,12 @@ def results_markdown(records: Sequence[EvalResult], command: str, figures: Seque
     verdict = verdict_markdown(records)
     if verdict:
         lines += ["", verdict.rstrip()]
-    learned = learned_markdown(records)
+    learned = learned_markdown([*records, *(r for r in split_records if r.split == "randomized")])
     if learned:
         lines += ["", learned.rstrip()]
+    for part in (splits_markdown(split_records, which="all"), split_verdict_markdown(split_records)):
+        if part:
+            lines += ["", part.rstrip()]
     if thesis:
         lines += [
             "",
@@ -382,7 +552,7 @@ def run_bench(
             console.print(f"[{k}/{len(tasks)}] {job.spec}: {what} FAILED: {type(r).__name__}: {r}", style="red", highlight=False)
             return
         console.print(f"[{k}/{len(tasks)}] {job.spec}: {what} in {r.wall_time_s:.1f} s", highlight=False)
-        results[(kind, job.spec)] = r
+        results[(kind, job.key)] = r
 
     if workers == 1:
         for k, (kind, job) in enumerate(tasks, 1):
@@ -402,10 +572,10 @@ def run_bench(
                 exc = fut.exception()
                 done(kind, job, exc if exc is not None else fut.result(), k)
 
-    records = pool_seeds([results[("eval", j.spec)] for j in jobs if ("eval", j.spec) in results])
+    records = pool_by_row([results[("eval", j.key)] for j in jobs if ("eval", j.key) in results])
     if not records:
         raise BenchError("every policy failed:\n  " + "\n  ".join(failures), failures)
-    traced = [(j, results[("trace", j.spec)]) for j in jobs if ("trace", j.spec) in results]
+    traced = [(j, results[("trace", j.key)]) for j in jobs if ("trace", j.key) in results]
     out.mkdir(parents=True, exist_ok=True)
     to_json(records, out / "results.json")
     if traced:
@@ -419,13 +589,16 @@ def run_bench(
     figures: list[Path] = []
     if plots:
         figures = make_all_figures(out, out, log=lambda s: console.print("  " + s, highlight=False))
-    md = results_markdown(records, command, figures, [r for _, r in traced])
+    plain, split_records = [r for r in records if not r.split], [r for r in records if r.split]
+    md = results_markdown(plain, command, figures, [r for _, r in traced], split_records)
+    summary = summary_markdown(plain, command, split_records)
     (out / "results.md").write_text(md)
-    print_tables(records, which="primary", console=Console())
+    (out / "summary.md").write_text(summary)
+    print_tables(plain, which="primary", console=Console())
     if readme is not None:
-        replace_readme_section(readme, md)
+        replace_readme_section(readme, summary)
         console.print(f"updated {readme} between {README_START} and {README_END}", highlight=False)
-    wrote = f"{out}/results.json, results.md" + (f", {len(figures)} figures" if figures else "")
+    wrote = f"{out}/results.json, results.md, summary.md" + (f", {len(figures)} figures" if figures else "")
     console.print(f"js10 bench: done in {time.perf_counter() - t0:.0f} s; wrote {wrote}", highlight=False)
     if failures:
         raise BenchError(f"{len(failures)} run(s) failed (the others' results were written):\n  " + "\n  ".join(failures), failures, records)

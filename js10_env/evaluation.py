@@ -39,12 +39,13 @@ import numpy as np
 from js10_env.errors import ConfigError, Js10Error, ModelFileError
 
 #: The metrics that matter most per task (shown first in tables and plotted as bars).
-PRIMARY_METRICS: dict[str, tuple[str, ...]] = {
-    "JS10/FreeMotion-v0": ("position_rmse_mm",),
-    "JS10/SingularApproach-v0": ("settled", "settling_time_s", "peak_torque_Nm"),
-    "JS10/ObstacleCircling-v0": ("position_rmse_mm", "min_clearance_mm", "collision_count"),
-    "JS10/Polishing-v0": ("impact_peak_N", "time_to_contact_s", "force_rmse_N", "path_rmse_mm"),
+_PRIMARY_BY_TASK: dict[str, tuple[str, ...]] = {
+    "FreeMotion": ("position_rmse_mm",),
+    "SingularApproach": ("settled", "settling_time_s", "peak_torque_Nm"),
+    "ObstacleCircling": ("position_rmse_mm", "min_clearance_mm", "collision_count"),
+    "Polishing": ("impact_peak_N", "time_to_contact_s", "force_rmse_N", "path_rmse_mm"),
 }
+PRIMARY_METRICS: dict[str, tuple[str, ...]] = {f"JS10/{task}-{v}": m for v in ("v0", "v1") for task, m in _PRIMARY_BY_TASK.items()}
 
 DEFAULT_SEED = 1_000_000
 """First evaluation seed; far from the seeds training uses."""
@@ -117,6 +118,12 @@ class EvalResult:
     wall_time_s: float
     traces: list[dict[str, np.ndarray]] = field(default_factory=list, repr=False)
     """One trace dict per episode when run with ``record_trace=True`` (not serialised)."""
+    split: str = ""
+    """The evaluation split (``nominal``, ``randomized``, ``ood``) or "" (the env as given)."""
+    plant: str = ""
+    """The named plant of an ``ood`` row, else ""."""
+    plants: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    """Each episode's plant (``info["plant"]`` at reset)."""
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON record (NaN and inf written as null / strings by :func:`to_json`)."""
@@ -130,6 +137,9 @@ class EvalResult:
             "env_kwargs": jsonable(self.env_kwargs),
             "per_episode": self.per_episode,
             "wall_time_s": self.wall_time_s,
+            "split": self.split,
+            "plant": self.plant,
+            "plants": self.plants,
         }
 
     @classmethod
@@ -145,6 +155,9 @@ class EvalResult:
             per_episode={k: list(v) for k, v in d.get("per_episode", {}).items()},
             success_rate=float(d.get("success_rate", math.nan)),
             wall_time_s=float(d.get("wall_time_s", math.nan)),
+            split=str(d.get("split", "")),
+            plant=str(d.get("plant", "")),
+            plants=list(d.get("plants", [])),
         )
 
 
@@ -346,8 +359,8 @@ def resolve_policy(spec: str, env_id: str | None) -> ResolvedPolicy:
         if name not in BASELINES:
             raise ConfigError(f"policy {spec!r}: unknown baseline variant {name!r}; known: {sorted(BASELINES)}")
         variant = BASELINES[name]
-        if variant.env_id != env_id:
-            raise ConfigError(f"policy {spec!r} runs on {variant.env_id}, but env is {env_id}")
+        if variant.env_id.rsplit("-", 1)[0] != env_id.rsplit("-", 1)[0]:  # a variant runs on every version of its task
+            raise ConfigError(f"policy {spec!r} runs on {variant.env_id} (any version), but env is {env_id}")
         return ResolvedPolicy(spec, copy.deepcopy(dict(variant.env_kwargs)), variant.make_policy, env_id)
     from js10_env.shipped import PREFIX, get_policy
 
@@ -372,11 +385,14 @@ ProgressFn = Callable[[int, int, dict[str, float]], None]
 
 
 def run_episode(
-    env: Any, policy: Policy, seed: int, deterministic: bool = True, record_trace: bool = False
+    env: Any, policy: Policy, seed: int, deterministic: bool = True, record_trace: bool = False, plants: list[dict[str, Any]] | None = None
 ) -> tuple[dict[str, float], bool, float, int, dict[str, np.ndarray] | None]:
     """One episode from ``env.reset(seed=seed)``: (episode metrics, success, return, steps, and
-    a copy of ``env.unwrapped.trace`` if ``record_trace``, else None)."""
-    obs, _ = env.reset(seed=seed)
+    a copy of ``env.unwrapped.trace`` if ``record_trace``, else None); the episode's plant
+    (``info["plant"]`` at reset) is appended to ``plants`` if given."""
+    obs, reset_info = env.reset(seed=seed)
+    if plants is not None and "plant" in reset_info:
+        plants.append(reset_info["plant"])
     state = None
     start = np.array([True])
     ret, steps = 0.0, 0
@@ -449,8 +465,9 @@ def evaluate(
         per_episode: dict[str, list[float]] = {}
         successes: list[bool] = []
         traces: list[dict[str, np.ndarray]] = []
+        plants: list[dict[str, Any]] = []
         for i in range(episodes):
-            metrics, success, ret, steps, trace = run_episode(env, pol, int(seed) + i, deterministic, record_trace)
+            metrics, success, ret, steps, trace = run_episode(env, pol, int(seed) + i, deterministic, record_trace, plants)
             metrics["episode_return"] = ret
             metrics["episode_steps"] = float(steps)
             for name in [*metrics, *(k for k in per_episode if k not in metrics)]:
@@ -473,7 +490,61 @@ def evaluate(
         success_rate=float(np.mean(successes)),
         wall_time_s=time.perf_counter() - t0,
         traces=traces,
+        plants=jsonable(plants),
     )
+
+
+def split_rows(split: str, task: str, plant: str | None = None) -> list[tuple[str, dict[str, Any]]]:
+    """The rows of an evaluation split on ``task``: (plant name or "", env kwargs that make it).
+
+    ``nominal``: the fixed default plant (v0's ``PlantEffects()``); ``randomized``: a plant per
+    episode from the v1 distribution (:class:`~js10_env.randomization.PlantRanges`); ``ood``: one
+    row per fixed plant outside it (:func:`~js10_env.randomization.ood_plants`), or only ``plant``."""
+    from js10_env.randomization import SPLITS, ood_plants
+
+    if split not in SPLITS:
+        raise ConfigError(f"split must be one of {list(SPLITS)}, got {split!r}")
+    if plant is not None and split != "ood":
+        raise ConfigError(f"plant names an OOD plant: it needs split 'ood', got split {split!r}")
+    if split == "nominal":
+        return [("", {"plant_randomization": False})]
+    if split == "randomized":
+        return [("", {"plant_randomization": True})]
+    plants = ood_plants(task)
+    if plant is not None:
+        if plant not in plants:
+            raise ConfigError(f"plant must be one of {sorted(plants)} for {task}, got {plant!r}")
+        return [(plant, {"plant": plant})]
+    return [(name, {"plant": name}) for name in plants]
+
+
+def evaluate_split(
+    env_id: str | None,
+    policy: Policy | str,
+    split: str,
+    plant: str | None = None,
+    episodes: int = 10,
+    seed: int = DEFAULT_SEED,
+    env_kwargs: Mapping[str, Any] | None = None,
+    deterministic: bool = True,
+    progress: ProgressFn | None = None,
+    policy_name: str | None = None,
+) -> list[EvalResult]:
+    """:func:`evaluate` on each row of ``split`` (:func:`split_rows`): one record per row, with
+    its ``split`` and ``plant`` set; the split's kwargs override the policy's and ``env_kwargs``'
+    plant options."""
+    if env_id is None and isinstance(policy, str):
+        env_id = policy_env_id(policy)
+    if env_id is None:
+        raise ConfigError(f"policy {policy!r} does not say which env it runs on: give env_id")
+    task = env_id.split("/", 1)[-1].rsplit("-", 1)[0]
+    out = []
+    for name, row_kwargs in split_rows(split, task, plant):
+        kwargs = {k: v for k, v in dict(env_kwargs or {}).items() if k not in ("plant", "plant_effects", "exact_plant", "plant_randomization")}
+        record = evaluate(env_id, policy, episodes, seed, {**kwargs, **row_kwargs}, deterministic, progress=progress, policy_name=policy_name)
+        record.split, record.plant = split, name
+        out.append(record)
+    return out
 
 
 # ---------------------------------------------------------------------------- tables
@@ -649,6 +720,8 @@ def add_eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", type=Path, default=None, help="write the JSON record here ('-' for stdout)")
     p.add_argument("--markdown", type=Path, default=None, help="also write the markdown table here")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V", help="env kwargs (YAML values, dotted keys nest: osc.kp=900)")
+    p.add_argument("--split", default=None, choices=["nominal", "randomized", "ood"], help="score on an evaluation split of plants (docs/randomization.md)")
+    p.add_argument("--plant", default=None, metavar="NAME", help="with --split ood (implied): only this OOD plant (js10 list plants)")
     p.add_argument("--stochastic", action="store_true", help="sample actions (deterministic=False)")
     p.add_argument("--quiet", action="store_true", help="no per-episode lines")
     p.set_defaults(handler=eval_main)
@@ -670,18 +743,26 @@ def eval_main(args: argparse.Namespace) -> int:
             if not args.quiet:
                 console.print(episode_line(label, i, n, m, env_id), highlight=False)
 
-        result = evaluate(env_id, args.policy, args.episodes, args.seed, kwargs, not args.stochastic, progress=progress)
+        split = args.split or ("ood" if args.plant is not None else None)
+        if split is None:
+            results = [evaluate(env_id, args.policy, args.episodes, args.seed, kwargs, not args.stochastic, progress=progress)]
+        else:
+            results = evaluate_split(env_id, args.policy, split, args.plant, args.episodes, args.seed, kwargs, not args.stochastic, progress=progress)
     except (Js10Error, FileNotFoundError) as exc:
         print(f"js10 eval: error: {exc}", file=sys.stderr)
         return 2
-    print_record(result, console=Console())
+    for result in results:
+        if result.split:
+            Console().print(f"split {result.split}" + (f", plant {result.plant}" if result.plant else ""), highlight=False)
+        print_record(result, console=Console())
+    record: EvalResult | list[EvalResult] = results[0] if split is None else results
     if args.json is not None:
         if str(args.json) == "-":
-            sys.stdout.write(to_json(result))
+            sys.stdout.write(to_json(record))
         else:
-            to_json(result, args.json)
+            to_json(record, args.json)
             console.print(f"wrote {args.json}", highlight=False)
     if args.markdown is not None:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(markdown_table([result]))
+        args.markdown.write_text(markdown_table(results))
     return 0

@@ -375,7 +375,7 @@ def make_all_figures(results_dir: str | Path, out: str | Path | None = None, log
     if not traces:
         log(f"no traces in {results_dir / 'traces'}")
     rpath = results_dir / "results.json"
-    records = load_records(rpath) if rpath.is_file() else []
+    records = [r for r in load_records(rpath) if not r.split] if rpath.is_file() else []  # the v0 rows (splits have their tables)
     return draw_figures(traces, records, out if out is not None else results_dir, log)
 
 

@@ -145,11 +145,11 @@ def test_polishing_force_converges_and_the_damping_variants_order_the_impacts() 
 
 
 def test_readme_table_is_the_one_bench_wrote() -> None:
-    """The README's score block is results/results.md as ``js10 bench --readme`` wrote it."""
+    """The README's score block is results/summary.md as ``js10 bench --readme`` wrote it."""
     readme = (ROOT / "README.md").read_text()
     block = re.search(r"<!-- js10-bench:start -->\n(.*?)<!-- js10-bench:end -->", readme, re.S)
     assert block is not None, "README lacks the js10-bench markers"
-    results_md = ROOT / "results" / "results.md"
+    results_md = ROOT / "results" / "summary.md"
     assert results_md.is_file(), "run: js10 bench --readme README.md"
     assert block.group(1).strip() == results_md.read_text().strip()
 

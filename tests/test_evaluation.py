@@ -191,7 +191,7 @@ def test_bad_specs_name_the_argument(tmp_path: Path, capsys: pytest.CaptureFixtu
         evaluate(ENV, "baseline:no-such-variant", episodes=1)
     with pytest.raises(ModelFileError, match="policy.*no such model file"):
         evaluate(ENV, str(tmp_path / "missing.zip"), episodes=1)
-    with pytest.raises(ConfigError, match="policy 'baseline:freemotion-3dof' runs on JS10/FreeMotion-v0, but env is"):
+    with pytest.raises(ConfigError, match=r"policy 'baseline:freemotion-3dof' runs on JS10/FreeMotion-v0 \(any version\), but env is"):
         evaluate(ENV, "baseline:freemotion-3dof", episodes=1)
     with pytest.raises(ConfigError, match="env"):
         evaluate("JS10/Nope-v0", f"baseline:{VARIANT}", episodes=1)
@@ -307,10 +307,20 @@ def test_bench_one_variant(tmp_path: Path) -> None:
     rc = cli.main(["bench", "--only", VARIANT, "--episodes", "1", "--out", str(out), "--readme", str(readme), "--no-learned"])
     assert rc == 0
     recs = json.loads((out / "results.json").read_text())
-    assert isinstance(recs, list) and len(recs) == 1 and recs[0]["policy"] == f"baseline:{VARIANT}" and set(recs[0]) >= RECORD_KEYS
+    plain = [r for r in recs if not r["split"]]
+    assert isinstance(recs, list) and len(plain) == 1 and plain[0]["policy"] == f"baseline:{VARIANT}" and set(plain[0]) >= RECORD_KEYS
+    # the best thesis variant also runs on the v1 splits: nominal, randomized and one row per OOD plant
+    rows = [(r["env_id"], r["split"], r["plant"]) for r in recs if r["split"]]
+    assert rows == [("JS10/SingularApproach-v1", "nominal", ""), ("JS10/SingularApproach-v1", "randomized", "")] + [
+        ("JS10/SingularApproach-v1", "ood", p) for p in ("exact", "high_friction", "heavy_payload", "noisy_ft")
+    ]
+    randomized = next(r for r in recs if r["split"] == "randomized")
+    assert len(randomized["plants"]) == 1 and randomized["plants"][0]["payload_mass"] <= 0.5
     md = (out / "results.md").read_text()
-    assert f"`baseline:{VARIANT}`" in md
-    assert md.strip() in readme.read_text() and readme.read_text().startswith("top\n") and readme.read_text().endswith("bottom\n")
+    summary = (out / "summary.md").read_text()
+    assert f"`baseline:{VARIANT}`" in md and "split `ood`" in md and "@ heavy_payload" in summary
+    assert "no learned -v1 policy shipped" in summary
+    assert summary.strip() in readme.read_text() and readme.read_text().startswith("top\n") and readme.read_text().endswith("bottom\n")
     trace = np.load(out / "traces" / f"{VARIANT}.npz")
     assert trace["q"].shape[1] == 6 and trace["time"].shape[0] == trace["q"].shape[0]
     assert (out / "fig5.8-5.14_singular_approach.png").is_file() and (out / "primary_metrics.png").is_file()
@@ -376,3 +386,42 @@ def test_verdict_adds_information_rows_for_beyond_thesis_variants() -> None:
     assert len(rows) == 2
     assert "`baseline:obstacle-on` |" in rows[0] and "**beats it**" in rows[0]
     assert "obstacle-on-joint-limits" in rows[1] and "(not a thesis variant) not better" in rows[1]
+
+
+def test_split_rows_and_the_ood_verdict_tolerances() -> None:
+    """The v1 verdicts: beat the baseline on nominal and randomized; on an OOD plant no worse than
+    it by more than max(10 %, the absolute tolerance), and no early ends where it finishes."""
+    from js10_env.bench import split_verdict_markdown
+    from js10_env.evaluation import EvalResult, aggregate, split_rows
+
+    assert split_rows("nominal", "FreeMotion") == [("", {"plant_randomization": False})]
+    assert [name for name, _ in split_rows("ood", "Polishing")][-2:] == ["soft_surface", "stiff_surface"]
+    with pytest.raises(ConfigError, match="split must be one of"):
+        split_rows("train", "FreeMotion")
+    with pytest.raises(ConfigError, match="plant must be one of"):
+        split_rows("ood", "FreeMotion", "soft_surface")
+
+    def rec(name: str, split: str, plant: str, rmse: list[float], ended: list[float]) -> EvalResult:
+        per = {"position_rmse_mm": rmse, "terminated": ended}
+        r = EvalResult("JS10/FreeMotion-v1", name, len(rmse), 1_000_000, {}, {k: aggregate(v) for k, v in per.items()}, per, 1.0, 1.0)
+        r.split, r.plant = split, plant
+        return r
+
+    base = "baseline:freemotion-3dof"
+    learned = "shipped:FreeMotion-v1/ppo (3 seeds pooled)"
+    records = [
+        rec(base, "nominal", "", [0.6, 0.61, 0.59], [0, 0, 0]),
+        rec(learned, "nominal", "", [0.2, 0.21, 0.19], [0, 0, 0]),
+        rec(base, "ood", "exact", [0.010, 0.011, 0.009], [0, 0, 0]),
+        rec(learned, "ood", "exact", [0.055, 0.056, 0.054], [0, 0, 0]),  # +0.045 mm: within the 0.05 mm tolerance
+        rec(base, "ood", "heavy_payload", [2.0, 2.1, 1.9], [0, 0, 0]),
+        rec(learned, "ood", "heavy_payload", [2.3, 2.3, 2.3], [0, 0, 0]),  # +15 %: worse
+        rec(base, "ood", "noisy_ft", [0.6, 0.6, 0.6], [0, 0, 0]),
+        rec(learned, "ood", "noisy_ft", [0.5, 0.5, 0.5], [0, 0, 1]),  # better, but one episode ended early
+    ]
+    rows = {line.split(" | ")[1]: line for line in split_verdict_markdown(records).splitlines() if line.startswith("| JS10/FreeMotion-v1")}
+    assert rows["nominal"].endswith("**beats it** |")
+    assert rows["ood `exact`"].endswith("| no worse |")
+    assert rows["ood `heavy_payload`"].endswith("**worse** |")
+    assert rows["ood `noisy_ft`"].endswith("**worse** |") and "ended early: 0.33 vs 0 NO" in rows["ood `noisy_ft`"]
+
