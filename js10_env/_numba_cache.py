@@ -74,3 +74,34 @@ def configure() -> str | None:
 
 CACHE_DIR: str | None = configure()
 """numba's cache directory for this process's kernels (None: numba not in use)."""
+
+COMPILE_NOTICE = (
+    "js10_env: first use of these kernels: numba compiles them now (about 30-60 s, once per install "
+    "and kernel version; `js10 warmup` does it ahead), cache {cache}"
+)
+
+
+def is_warm(cache_dir: str | None = None) -> bool:
+    """Whether ``cache_dir`` (default :data:`CACHE_DIR`) already holds compiled kernels (numba's
+    ``.nbi`` index files); True without numba."""
+    cache_dir = cache_dir or CACHE_DIR
+    if cache_dir is None:
+        return True
+    root = Path(cache_dir)
+    return root.is_dir() and any(root.rglob("*.nbi"))
+
+
+def announce_compile(stream: object = None) -> bool:
+    """Print :data:`COMPILE_NOTICE` once per process where the cache is cold (a first use would
+    otherwise look like a hang); returns whether it printed. Set ``JS10_QUIET=1`` to silence it."""
+    import sys
+
+    global _ANNOUNCED
+    if _ANNOUNCED or is_warm() or os.environ.get("JS10_QUIET", "") not in ("", "0"):
+        return False
+    _ANNOUNCED = True
+    print(COMPILE_NOTICE.format(cache=CACHE_DIR), file=stream or sys.stderr, flush=True)
+    return True
+
+
+_ANNOUNCED = False

@@ -22,6 +22,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from js10_env import _numba_cache
 from js10_env.actions import ActionCodec, HeldCommand
 from js10_env.arm import ArmSpec
 from js10_env.config import RENDER_MODES, EnvConfig
@@ -58,6 +59,7 @@ class JS10Env(gym.Env):
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
 
     def __init__(self, task: str = "FreeMotion", *, config: EnvConfig | None = None, **options: Any) -> None:
+        _numba_cache.announce_compile()  # one line where the kernels are not compiled yet (a first use takes 30-60 s)
         if config is not None and options:
             raise ConfigError(f"give either config= or options, not both (got {sorted(options)})")
         cfg = config if config is not None else EnvConfig.from_kwargs(task=task, **options)

@@ -189,3 +189,27 @@ def test_an_edited_kernel_reaches_the_compiled_physics_loop(tmp_path: Path) -> N
     after = run_copy(root, ENV_RUN, cache, timeout=600)
     assert after["loop"] == "compiled"
     assert after["speed"] == 123.0
+
+
+def test_a_cold_cache_is_announced_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A first use prints one line saying that the kernels compile now (it would look like a
+    hang); a warm cache, a second env in the process and JS10_QUIET=1 print nothing."""
+    import io
+
+    from js10_env import _numba_cache
+
+    cold = tmp_path / "numba-cold"
+    monkeypatch.setattr(_numba_cache, "CACHE_DIR", str(cold))
+    monkeypatch.setattr(_numba_cache, "_ANNOUNCED", False)
+    monkeypatch.delenv("JS10_QUIET", raising=False)
+    assert not _numba_cache.is_warm(str(cold))
+    out = io.StringIO()
+    assert _numba_cache.announce_compile(out) and "compiles them now" in out.getvalue() and str(cold) in out.getvalue()
+    assert not _numba_cache.announce_compile(out)  # once per process
+    (cold / "sub").mkdir(parents=True)
+    (cold / "sub" / "kernels.physics_step-1.py311.nbi").write_bytes(b"")
+    monkeypatch.setattr(_numba_cache, "_ANNOUNCED", False)
+    assert _numba_cache.is_warm(str(cold)) and not _numba_cache.announce_compile(out)
+    monkeypatch.setattr(_numba_cache, "CACHE_DIR", str(tmp_path / "numba-other"))
+    monkeypatch.setenv("JS10_QUIET", "1")
+    assert not _numba_cache.announce_compile(out)
