@@ -4,7 +4,7 @@ A thesis policy plays the analytic OSC as the thesis ran it: zero set-point offs
 reference itself), fixed gains, and for Polishing the approach damping of eq. 4.18-4.19. The
 variant's ``env_kwargs`` choose the controller laws the thesis compares (no null-space torque vs
 eq. 4.3, avoidance off vs on). Gains are in physical units and mapped onto the env's action
-scaling by :func:`thesis_action`; see README, "Baselines", for how they were chosen.
+scaling by :func:`thesis_action`; see docs/baselines.md for how they were chosen.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ class BaselineVariant:
 
 
 # Chosen by the sweep of benchmarks/tune_baselines.py on tuning seeds (2_000_000 + i), rule per
-# task printed there; README "Baselines" gives the numbers. kp = 2500 is the top of the env's
+# task printed there; docs/baselines.md gives the numbers. kp = 2500 is the top of the env's
 # stiffness range: the stiffest setting the action space allows tracked best on every motion task.
 _FREE_KP = 2500.0  # FreeMotion 3-DOF 0.61 mm, 6-DOF 0.21 mm (kp 400: 3.7 / 1.3 mm)
 _SINGULAR_KP = 400.0  # settles in every episode, fastest; kp 900 fails to settle 2 of 3

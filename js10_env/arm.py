@@ -7,8 +7,8 @@ plant, and Pinocchio (``pin.buildModelFromMJCF``) loads the same text, generated
 plant's unmodelled effects, as the controller's own analytic model. There is no second,
 hand-kept copy of the arm; ``assets/js10.xml`` is this module's output, checked by a test.
 
-Numbers and their sources: ``docs``-style notes beside each field and the README's
-"The arm" section (from the project's reference page on the JS-10 model).
+Numbers and their sources: ``docs``-style notes beside each field and docs/arm.md
+(from the project's reference page on the JS-10 model).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-LIST_KINDS = ("env", "baseline", "shipped")
+LIST_KINDS = ("env", "baseline", "shipped", "plant")
 
 
 def list_lines(kinds: Sequence[str] = LIST_KINDS) -> list[str]:
@@ -41,13 +41,20 @@ def list_lines(kinds: Sequence[str] = LIST_KINDS) -> list[str]:
             steps = p.metadata.get("timesteps")
             made = f"{p.algo or '?'}, seed {p.metadata.get('seed', '?')}" + (f", {steps} env steps" if steps is not None else "")
             rows.append(("shipped", p.spec, p.env_id, made))
+    if "plant" in kinds:
+        from js10_env.randomization import OOD_PLANTS, SURFACE_PLANTS
+
+        rows.append(("plant", "nominal", "any", "the default plant (split nominal)"))
+        for name, plant in OOD_PLANTS.items():
+            changed = ", ".join(f"{k}={v}" for k, v in plant.as_dict().items() if v != type(plant)().as_dict()[k])
+            rows.append(("plant", name, "Polishing" if name in SURFACE_PLANTS else "any", f"OOD: {changed}"))
     widths = [max((len(r[i]) for r in rows), default=0) for i in range(3)]
     return [f"{r[0]:<{widths[0]}}  {r[1]:<{widths[1]}}  {r[2]:<{widths[2]}}  {r[3]}" for r in rows]
 
 
 def add_list_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``js10 list``."""
-    p.add_argument("kinds", nargs="*", metavar="{env,baseline,shipped}", help="only these kinds (default all)")
+    p.add_argument("kinds", nargs="*", metavar="{env,baseline,shipped,plant}", help="only these kinds (default all)")
     p.set_defaults(handler=list_main)
 
 
@@ -64,7 +71,10 @@ def list_main(args: argparse.Namespace) -> int:
     except Js10Error as exc:
         print(f"js10 list: error: {exc}", file=sys.stderr)
         return 2
-    print("\n".join(lines))
+    try:
+        print("\n".join(lines))
+    except BrokenPipeError:  # js10 list | head
+        sys.stderr.close()
     return 0
 
 
@@ -75,9 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     from js10_env import bench, evaluation, plots, warmup
     from js10_env.agents import train
 
-    evaluation.add_eval_arguments(sub.add_parser("eval", help="score one policy on one env id", description=evaluation.__doc__))
-    bench.add_bench_arguments(sub.add_parser("bench", help="the main job: every baseline and shipped policy on every task", description=bench.__doc__))
-    plots.add_plot_arguments(sub.add_parser("plot", help="redraw the thesis figures from saved results", description=plots.__doc__))
+    raw = argparse.RawDescriptionHelpFormatter  # the module docstrings' example blocks stay as written
+    evaluation.add_eval_arguments(sub.add_parser("eval", help="score one policy on one env id", description=evaluation.__doc__, formatter_class=raw))
+    bench.add_bench_arguments(
+        sub.add_parser("bench", help="the main job: every baseline and shipped policy on every task", description=bench.__doc__, formatter_class=raw)
+    )
+    plots.add_plot_arguments(sub.add_parser("plot", help="redraw the thesis figures from saved results", description=plots.__doc__, formatter_class=raw))
     train.add_train_arguments(sub.add_parser("train", help="train an SB3 agent on an env id", description=train.__doc__))
     add_list_arguments(sub.add_parser("list", help="the env ids, baseline variants and shipped policies, one per line", description=list_lines.__doc__))
     warmup_help = "compile the numba kernels now (each env id: make, reset, a few steps)"

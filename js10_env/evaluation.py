@@ -18,6 +18,10 @@ out for them. Command line::
     js10 eval --env JS10/FreeMotion-v0 --policy baseline:freemotion-3dof --episodes 10 --json out.json
     js10 eval --policy shipped:Polishing-v0/ppo_seed0 --env-kwargs thesis_setting=true
     js10 eval --env JS10/Polishing-v0 --policy runs/Polishing-v0/sac_seed0_20250101-120000/final_model.zip
+    js10 eval --env JS10/FreeMotion-v1 --policy baseline:freemotion-3dof --split ood --plant heavy_payload
+
+``--split`` scores on an evaluation split of plants (nominal, randomized, ood; see
+:func:`split_rows`), one record per row.
 """
 
 from __future__ import annotations
@@ -721,7 +725,7 @@ def add_eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--markdown", type=Path, default=None, help="also write the markdown table here")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V", help="env kwargs (YAML values, dotted keys nest: osc.kp=900)")
     p.add_argument("--split", default=None, choices=["nominal", "randomized", "ood"], help="score on an evaluation split of plants (docs/randomization.md)")
-    p.add_argument("--plant", default=None, metavar="NAME", help="with --split ood (implied): only this OOD plant (js10 list plants)")
+    p.add_argument("--plant", default=None, metavar="NAME", help="with --split ood (implied): only this OOD plant (js10 list plant)")
     p.add_argument("--stochastic", action="store_true", help="sample actions (deterministic=False)")
     p.add_argument("--quiet", action="store_true", help="no per-episode lines")
     p.set_defaults(handler=eval_main)

@@ -340,7 +340,7 @@ class SingularApproachTask(Task):
         return {
             "tracking": -min(pos_err / 0.05, 10.0) * 0.1,
             "settled_motion": -(min(speed / 0.05, 10.0) * 0.05 if near else 0.0),
-            # the peak-torque metric: torque demand above 90 % of a joint's limit (eq. in README)
+            # the peak-torque metric: torque demand above 90 % of a joint's limit (docs/environments.md, "Reward")
             "saturation": -2.0 * self.step_overload,
             "effort": -1e-3 * effort,
         }
