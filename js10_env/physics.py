@@ -33,11 +33,9 @@ from js10_env.model import AnalyticModel, ModelState
 from js10_env.obstacle import ObstaclePotential, geom_clearance
 from js10_env.plant import Plant
 from js10_env.references import ReferenceTable
-from js10_env.sim_loop import mujoco_layout, run_physics_steps, terms_record
+from js10_env.sim_loop import mujoco_layout, run_physics_steps, terms_record, torques_finite
 from js10_env.tasks import PhysicsBatch
 from js10_env.trace import TraceRecorder
-
-BAD_QACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 class PhysicsLoop:
@@ -91,6 +89,8 @@ class PhysicsLoop:
         self.arm_geom_mask[list(self.plant.arm_geoms)] = True
         self._fromto = np.zeros(6)
         self._warning_counts = self.plant.data.warning.number  # MuJoCo's warning counters (a live view)
+        self._warnings_at_start = self._warning_counts.copy()
+        """The counters at the start of the policy step: any change ends the episode (unstable)."""
 
     def _buffers(self) -> None:
         """The compiled control step's record of arrays (kernels.physics_step), of which the
@@ -133,14 +133,13 @@ class PhysicsLoop:
                 raise ConfigError(f"physics_loop='compiled' {why}")
             return None
         plant, m, d = self.plant, self.plant.model, self.plant.data
-        ints, floats = np.zeros(24, dtype=np.int64), np.zeros(8)
+        ints, floats = np.zeros(sim_loop.N_INTS, dtype=np.int64), np.zeros(8)
         ints[sim_loop.I_STEP_FN], ints[sim_loop.I_OBJVEL_FN] = layout.mj_step, layout.mj_object_velocity
         ints[sim_loop.I_MODEL], ints[sim_loop.I_DATA] = m._address, d._address
         ints[sim_loop.I_OFF_NCON], ints[sim_loop.I_OFF_NL] = layout.ncon, layout.nl
         ints[sim_loop.I_OFF_CONTACT], ints[sim_loop.I_OFF_EFC_FORCE] = layout.contact, layout.efc_force
         ints[sim_loop.I_CONTACT_SIZE], ints[sim_loop.I_C_GEOM], ints[sim_loop.I_C_DIM] = layout.contact_size, layout.contact_geom, layout.contact_dim
         ints[sim_loop.I_C_EFC_ADDRESS], ints[sim_loop.I_C_POS], ints[sim_loop.I_C_FRAME] = layout.contact_efc_address, layout.contact_pos, layout.contact_frame
-        ints[sim_loop.I_BAD_QACC] = BAD_QACC
         ints[sim_loop.I_OBJ_BODY] = int(mujoco.mjtObj.mjOBJ_BODY)
         floats[sim_loop.F_FORCE_LIMIT] = self.force_safety_limit
         pair, sf = plant.friction_pair(), plant.surface_friction
@@ -160,7 +159,7 @@ class PhysicsLoop:
         assert chain is not None  # checked above
         return {
             "ints": ints, "floats": floats, "terms": terms_record(self.model.nv), "psp": psp, "chain": chain.args(),
-            "views": (d.qpos, d.qvel, d.ctrl, d.sensordata, self._warning_counts),  # MjData's, fixed in memory for its lifetime
+            "views": (d.qpos, d.qvel, d.ctrl, d.sensordata, self._warning_counts, self._warnings_at_start),  # MjData's, fixed in memory for its lifetime
         }  # fmt: skip
 
     def set_plant(self, params: Any) -> None:
@@ -236,7 +235,7 @@ class PhysicsLoop:
         target_pos = ref_pos + command.offsets[:3]
         noise = rng.standard_normal((n_steps, 6)) * self.ft_noise if self.polishing and self.has_ft_noise else None
         avoid = self.avoidance and self.potential.near(self.state, self.physics_dt * n_steps)  # type: ignore[union-attr]
-        bad_count = int(self._warning_counts[BAD_QACC])
+        self._warnings_at_start[:] = self._warning_counts
         normal = np.zeros(n_steps)
         touch = np.zeros(n_steps, dtype=bool)
         if self.fused:
@@ -248,9 +247,9 @@ class PhysicsLoop:
         references = (times, ref_pos, target_pos, vel6, acc6)
         if self._loop is not None and self.trace is None:
             noise_rows = self._zero_noise_rows if noise is None else noise
-            done, terminated = self._run_compiled(gains, target_pos, vel6, acc6, noise_rows, avoid, bad_count, normal, touch)
+            done, terminated = self._run_compiled(gains, target_pos, vel6, acc6, noise_rows, avoid, normal, touch)
         else:
-            done, terminated = self._run_step_by_step(command, gains, references, noise, avoid, bad_count, normal, touch, records)
+            done, terminated = self._run_step_by_step(command, gains, references, noise, avoid, normal, touch, records)
         if self.fused and self.polishing:
             self.contact_latched = self.ws["approach"][5] != 0.0
         self.time = self.physics_step_count * self.physics_dt
@@ -277,7 +276,7 @@ class PhysicsLoop:
 
     def _run_compiled(
         self, gains: tuple[np.ndarray, ...], target_pos: np.ndarray, vel6: np.ndarray, acc6: np.ndarray, noise_rows: np.ndarray,
-        avoid: bool, bad_count: int, normal: np.ndarray, touch: np.ndarray,
+        avoid: bool, normal: np.ndarray, touch: np.ndarray,
     ) -> tuple[int, bool]:  # fmt: skip
         """The policy step's physics steps through :func:`~js10_env.sim_loop.run_physics_steps`
         (``gains``: the controller's ``kernel_inputs``), handing the steps it stops at to
@@ -285,7 +284,7 @@ class PhysicsLoop:
         loop, plant, view = self._loop, self.plant, self.ws
         assert loop is not None
         ints, floats = loop["ints"], loop["floats"]
-        ints[sim_loop.I_BAD_COUNT], ints[sim_loop.I_AVOID] = bad_count, int(avoid)
+        ints[sim_loop.I_AVOID] = int(avoid)
         floats[sim_loop.F_JL_GAIN], floats[sim_loop.F_JL_MARGIN] = self.joint_limit_gain, self.joint_limit_margin
         center = self.potential.center if avoid else floats[:3]  # type: ignore[union-attr]
         n_steps, start = self.frame_skip, 0
@@ -306,7 +305,9 @@ class PhysicsLoop:
                 if self.polishing:
                     self.normal_force = plant.surface_normal_force
                 return n_steps, False
-            reason = self._classify(step, normal, touch, bad_count)
+            if code == sim_loop.NONFINITE_TORQUE:  # stopped before that step's mj_step
+                return self._nonfinite_torque(step)
+            reason = self._classify(step, normal, touch)
             if reason:
                 self.terminated_reason = reason
                 return (step if reason == "unstable_simulation" else step + 1), True
@@ -315,7 +316,7 @@ class PhysicsLoop:
 
     def _run_step_by_step(
         self, command: HeldCommand, gains: tuple[np.ndarray, ...], references: tuple[np.ndarray, ...], noise: np.ndarray | None,
-        avoid: bool, bad_count: int, normal: np.ndarray, touch: np.ndarray, records: tuple[np.ndarray, ...],
+        avoid: bool, normal: np.ndarray, touch: np.ndarray, records: tuple[np.ndarray, ...],
     ) -> tuple[int, bool]:  # fmt: skip
         """One control step and one ``mj_step`` at a time. Returns (valid steps, terminated)."""
         times, ref_pos, target_pos, vel6, acc6 = references
@@ -332,11 +333,13 @@ class PhysicsLoop:
             else:
                 target.position, target.velocity, target.acceleration = target_pos[i], vel6[i], acc6[i]
                 out = self._python_control_step(i, state, target, command, noise, avoid, records)
+            if not torques_finite(out.torque):  # before MuJoCo gets it (BADCTRL) or the limits clip an inf
+                return self._nonfinite_torque(i)
             if self.trace is not None:
                 self.trace.physics_step(times[i], state, ref_pos[i], out.error, self.normal_force, float(self.ft_reading[2]), data.ctrl)
             self.plant.advance()
             self.physics_step_count += 1
-            reason = self._classify(i, normal, touch, bad_count)
+            reason = self._classify(i, normal, touch)
             if reason:
                 self.terminated_reason = reason
                 return (i if reason == "unstable_simulation" else i + 1), True  # an unstable step is no valid measurement
@@ -414,14 +417,23 @@ class PhysicsLoop:
             e = out.error
             ori_err[i] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
 
-    def _classify(self, i: int, normal: np.ndarray, touch: np.ndarray, bad_count: int) -> str:
+    def _nonfinite_torque(self, i: int) -> tuple[int, bool]:
+        """Physics step ``i``'s torque is not finite: the episode ends there, unstable, before
+        that step's ``mj_step``, with the controls it wrote zeroed. Returns (valid steps, True)."""
+        self.plant.data.ctrl[:] = 0.0
+        self.terminated_reason = "unstable_simulation"
+        return i, True
+
+    def _classify(self, i: int, normal: np.ndarray, touch: np.ndarray) -> str:
         """Classify physics step ``i`` after its ``mj_step``: the termination reason, or ""; sets
         ``normal[i]`` (Polishing) and ``touch[i]`` (the arm touches the obstacle)."""
         plant, d = self.plant, self.plant.data
         qvel = d.qvel
         qv = float(qvel.dot(qvel))
-        # NaN or > 50 rad/s, or MuJoCo reset the data after a bad acceleration
-        if not (qv < 2500.0) or self._warning_counts[BAD_QACC] != bad_count:
+        # NaN or > 50 rad/s, or any MuJoCo warning since the policy step began: bad controls
+        # (zeroed), bad qpos, qvel or qacc (the data reset), a full contact or constraint arena
+        # (contacts or constraints dropped), a singular inertia
+        if not (qv < 2500.0) or self._warning_counts.tobytes() != self._warnings_at_start.tobytes():
             return "unstable_simulation"
         if self.polishing:
             normal[i] = self.normal_force = plant.surface_normal_force  # the pad-workpiece contacts, scanned in advance()

@@ -17,12 +17,17 @@ limit (:func:`mujoco_layout`); where anything does not match, or numba is missin
 runs its step-by-step path instead.
 
 The loop stops early and hands the step back to Python (code :data:`NEEDS_PYTHON`) on anything
-unusual after an ``mj_step``: a possible instability, a contact besides the pad's, a joint at
-its limit, a force over the safety limit, more contacts than its buffers hold. Python then
-classifies that step with the same code as the step-by-step path, and resumes the loop.
+unusual after an ``mj_step``: a possible instability (a joint speed near 50 rad/s, or any of
+MuJoCo's warning counters changed since the policy step began: bad controls, qpos, qvel or
+qacc, a full contact or constraint arena, a singular inertia), a contact besides the pad's, a
+joint at its limit, a force over the safety limit, more contacts than its buffers hold. Python
+then classifies that step with the same code as the step-by-step path, and resumes the loop. A
+torque of the controller that is not finite stops it before that step's ``mj_step``
+(:data:`NONFINITE_TORQUE`): MuJoCo would zero such controls, or the clipping would make an
+infinite torque the actuator limit, and the step would go on from a torque nobody commanded.
 
-MuJoCo's warnings (a bad acceleration, a full contact arena) reach the bindings' handler as on
-the Python path (tested: the instability test prints MuJoCo's warning from inside the loop). A
+MuJoCo's warnings reach the bindings' handler as on the Python path (tested: the instability
+test prints MuJoCo's warning from inside the loop). A
 fatal MuJoCo error inside ``mj_step`` (``mju_error``, which the bindings turn into a Python
 exception by throwing a C++ exception) is not guaranteed to unwind through compiled frames;
 none of the tasks comes near such a condition, and ``physics_loop="per_step"`` keeps it a
@@ -33,6 +38,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -61,13 +67,18 @@ MASS_SINGULAR = 2
 NEEDS_PYTHON = 3
 """The returned step's ``mj_step`` ran; Python classifies it (and finishes its contacts if
 ``surface contacts pending`` is set in the loop's state)."""
+NONFINITE_TORQUE = 4
+"""The controller's torque (before the actuator limits) at the returned step is not finite;
+that step's ``mj_step`` did not run (an unstable simulation)."""
 
 # rows of the loop's int64 configuration (``LoopConfig.ints``)
 (
     I_STEP_FN, I_OBJVEL_FN, I_MODEL, I_DATA, I_OFF_NCON, I_OFF_NL, I_OFF_CONTACT, I_OFF_EFC_FORCE,
     I_CONTACT_SIZE, I_C_GEOM, I_C_DIM, I_C_EFC_ADDRESS, I_C_POS, I_C_FRAME, I_FRICTION, I_SURFACE_GEOM,
-    I_PAD_GEOM, I_PYRAMIDAL, I_PAD_BODY, I_OBJ_BODY, I_BAD_QACC, I_BAD_COUNT, I_AVOID, I_PENDING,
-) = range(24)  # fmt: skip
+    I_PAD_GEOM, I_PYRAMIDAL, I_PAD_BODY, I_OBJ_BODY, I_AVOID, I_PENDING,
+) = range(22)  # fmt: skip
+N_INTS = 22
+"""Length of the loop's int64 configuration."""
 # rows of its float64 configuration
 F_MU, F_SLIP, F_FORCE_LIMIT, F_OBSTACLE_RADIUS, F_OBSTACLE_GAIN, F_OBSTACLE_INFLUENCE, F_JL_GAIN, F_JL_MARGIN = range(8)
 
@@ -174,6 +185,15 @@ def mujoco_layout() -> MujocoLayout | None:
         return layout if all(checks) else None
     except Exception:  # noqa: BLE001 - any mismatch means: run the step-by-step path
         return None
+
+
+@_jit
+def torques_finite(torque: np.ndarray) -> bool:
+    """Whether every entry of ``torque`` is finite (the check of both physics paths)."""
+    for j in range(torque.shape[0]):  # noqa: SIM110 - a loop numba compiles
+        if not math.isfinite(torque[j]):
+            return False
+    return True
 
 
 if HAVE_NUMBA:
@@ -305,6 +325,7 @@ if HAVE_NUMBA:
         ctrl: np.ndarray,
         sensordata: np.ndarray,
         warnings: np.ndarray,
+        warnings_at_start: np.ndarray,
         ft_xmat: np.ndarray,
         kp: np.ndarray,
         kv: np.ndarray,
@@ -338,8 +359,10 @@ if HAVE_NUMBA:
     ) -> tuple[int, int]:
         """Physics steps ``start`` to ``stop`` (rows of the reference and noise arrays and of
         the workspace's records). Returns (step, code): (stop, DONE), or the step at which it
-        stopped with :data:`LAMBDA_SINGULAR`, :data:`MASS_SINGULAR` or :data:`NEEDS_PYTHON`.
-        ``terms`` is a (6,)-field record of scratch arrays for the model's terms."""
+        stopped with :data:`LAMBDA_SINGULAR`, :data:`MASS_SINGULAR`, :data:`NONFINITE_TORQUE`
+        or :data:`NEEDS_PYTHON`. ``terms`` is a (6,)-field record of scratch arrays for the
+        model's terms; ``warnings`` is MuJoCo's warning counters (``mjData.warning.number``),
+        ``warnings_at_start`` their copy at the start of the policy step."""
         t = terms[0]
         pose, jac, mass, nle, grav, jdq = t.pose, t.jac, t.mass, t.nle, t.grav, t.jdq
         w = ws[0]
@@ -349,7 +372,7 @@ if HAVE_NUMBA:
         friction, avoid = ints[I_FRICTION] != 0, ints[I_AVOID] != 0
         jl_gain, jl_margin = floats[F_JL_GAIN], floats[F_JL_MARGIN]
         null_from_state = avoid or jl_gain != 0.0
-        bad, bad_count, force_limit = ints[I_BAD_QACC], ints[I_BAD_COUNT], floats[F_FORCE_LIMIT]
+        force_limit = floats[F_FORCE_LIMIT]
         ints[I_PENDING] = 0
         for i in range(start, stop):
             chain_terms(qpos, qvel, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav, jdq)
@@ -373,6 +396,8 @@ if HAVE_NUMBA:
             )  # fmt: skip
             if status != 0:
                 return i, status
+            if not torques_finite(w.torque):
+                return i, NONFINITE_TORQUE
             _mj_step(ints[I_STEP_FN], model, data)
             if friction:
                 if not _surface_contacts(ints, floats, velocity, com, xfrc, summary, index_out, force_out):
@@ -383,8 +408,11 @@ if HAVE_NUMBA:
             for j in range(qvel.shape[0]):
                 qv += qvel[j] * qvel[j]
             ncon = fields[off_ncon]
-            if not (qv < 2499.0) or warnings[bad] != bad_count or fields[off_nl] != 0 or normal[i] > force_limit:
+            if not (qv < 2499.0) or fields[off_nl] != 0 or normal[i] > force_limit:
                 return i, NEEDS_PYTHON
+            for k in range(warnings.shape[0]):  # any MuJoCo warning during the policy step
+                if warnings[k] != warnings_at_start[k]:
+                    return i, NEEDS_PYTHON
             if ncon > (summary[0] if friction else 0.0):
                 return i, NEEDS_PYTHON
         return stop, DONE
