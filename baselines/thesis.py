@@ -9,7 +9,8 @@ scaling by :func:`thesis_action`; see docs/baselines.md for how they were chosen
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import gymnasium as gym
@@ -30,6 +31,10 @@ def thesis_action(
     if getattr(u, "residual_base", None) is not None:
         raise ConfigError("thesis_action needs an env without residual_base (its actions are residuals)")
     return u.action_for(kp, damping_ratio, kd_approach, kd_contact, approach_threshold)
+
+
+_GAIN_NAMES: tuple[str, ...] = ("kp", "damping_ratio", "kd_approach", "kd_contact", "approach_threshold")
+"""The keyword arguments of :func:`thesis_action` after ``env``."""
 
 
 class ThesisPolicy:
@@ -66,6 +71,25 @@ class BaselineVariant:
     thesis_figure: str
     gains: dict[str, float] = field(default_factory=dict)
     """kp, damping_ratio, kd_approach, kd_contact, approach_threshold as for :func:`thesis_action`."""
+
+    def __post_init__(self) -> None:
+        """Names, kwargs and gains checked (ConfigError naming the field); the gains' ranges are
+        the env's and are checked by :func:`thesis_action` when a policy is made."""
+        from js10_env.config import EnvConfig
+
+        for name in ("name", "env_id", "description", "thesis_figure"):
+            if not isinstance(getattr(self, name), str) or not getattr(self, name):
+                raise ConfigError(f"BaselineVariant.{name} must be a non-empty string, got {getattr(self, name)!r}")
+        known = {f.name for f in fields(EnvConfig)}
+        if not isinstance(self.env_kwargs, dict) or set(self.env_kwargs) - known:
+            raise ConfigError(f"BaselineVariant.env_kwargs must be a dict of JS10Env options, got {self.env_kwargs!r}")
+        if not isinstance(self.gains, dict):
+            raise ConfigError(f"BaselineVariant.gains must be a dict of thesis_action's gains, got {self.gains!r}")
+        for key, value in self.gains.items():
+            if key not in _GAIN_NAMES:
+                raise ConfigError(f"BaselineVariant.gains has unknown gain {key!r}; known: {list(_GAIN_NAMES)}")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ConfigError(f"BaselineVariant.gains[{key!r}] must be a finite number >= 0, got {value!r}")
 
     def make_policy(self, env: gym.Env) -> ThesisPolicy:
         return ThesisPolicy(env, **self.gains)

@@ -145,12 +145,17 @@ class PlantEffects:
     def __post_init__(self) -> None:
         for name in ("joint_damping", "joint_friction"):
             values = getattr(self, name)
-            if len(values) != 6 or any(not math.isfinite(v) or v < 0 for v in values):
+            if isinstance(values, (str, bytes)) or not hasattr(values, "__len__") or len(values) != 6 or any(not _nonnegative(v) for v in values):
                 raise ConfigError(f"{name} must be 6 finite values >= 0, got {values!r}")
         for name in ("payload_error", "ft_force_noise", "ft_torque_noise"):
             value = getattr(self, name)
-            if not math.isfinite(value) or value < 0:
+            if not _nonnegative(value):
                 raise ConfigError(f"{name} must be finite and >= 0, got {value!r}")
+
+
+def _nonnegative(value: object) -> bool:
+    """A finite real number >= 0 (numpy's too), not a bool or a string."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_)) and math.isfinite(value) and value >= 0
 
 
 def _deg(values: tuple[float, float]) -> tuple[float, float]:

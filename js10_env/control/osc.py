@@ -282,14 +282,54 @@ def _check_vector(name: str, value: np.ndarray, size: int) -> np.ndarray:
     return arr
 
 
+def _real(value: object) -> bool:
+    """A real number: an int or float (numpy's too), not a bool (or a numeric string)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 def _per_axis(name: str, value: float | tuple[float, ...] | np.ndarray, low: float, high: float) -> np.ndarray:
-    """``value`` as 6 floats (a copy), each within [low, high] (NaN and inf fail the bounds)."""
-    arr = np.array(value, dtype=float)
+    """``value`` as 6 floats (a copy), each within [low, high] (NaN and inf fail the bounds);
+    a number or 6 numbers (no bools or strings)."""
+    raw = np.asarray(value) if not isinstance(value, (list, tuple)) or all(_real(v) for v in value) else None
+    if raw is None or raw.dtype.kind not in "iuf":
+        raise ConfigError(f"{name} must be a number or 6 numbers in [{low}, {high}], got {value!r}")
+    arr = np.array(raw, dtype=float)
     if arr.ndim == 0:
         arr = np.full(6, float(arr))
     if arr.shape != (6,) or not (low <= arr.min() and arr.max() <= high):
         raise ConfigError(f"{name} must be a number or 6 numbers in [{low}, {high}], got {value!r}")
     return arr
+
+
+def _target_array(owner: str, name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a float64 array of ``shape`` with finite entries (the same object where it
+    is one already), or an InputError naming ``owner.name`` (checked in Python floats: a
+    third of numpy's time on such small arrays)."""
+    arr = np.asarray(value)
+    if arr.shape != shape or arr.dtype.kind not in "iuf" or not all(map(math.isfinite, arr.ravel().tolist())):
+        raise InputError(f"{owner}.{name} must be {'x'.join(map(str, shape))} finite numbers, got {value!r}")
+    return arr if arr.dtype == np.float64 else arr.astype(np.float64)
+
+
+def _check_rotation(owner: str, name: str, value: object) -> np.ndarray:
+    """``value`` as a rotation matrix (R R^T = I to 1e-2: a rounded or hand-written rotation
+    passes, a scaled, sheared or reflected matrix does not; det > 0), or an InputError (NaN and
+    inf fail the comparisons)."""
+    arr = np.asarray(value)
+    if arr.shape == (3, 3) and arr.dtype.kind in "iuf":
+        (a, b, c), (d, e, f), (g, h, i) = arr.tolist()
+        worst = max(
+            abs(a * a + b * b + c * c - 1.0), abs(d * d + e * e + f * f - 1.0), abs(g * g + h * h + i * i - 1.0),
+            abs(a * d + b * e + c * f), abs(a * g + b * h + c * i), abs(d * g + e * h + f * i),
+        )  # fmt: skip
+        if worst < 1e-2 and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0:
+            return arr if arr.dtype == np.float64 else arr.astype(np.float64)
+    raise InputError(f"{owner}.{name} must be a rotation matrix (3x3, orthonormal, det +1), got {value!r}")
+
+
+def _axes_flags(owner: str, name: str, value: object) -> None:
+    if not (isinstance(value, (tuple, list)) and len(value) == 3 and all(isinstance(v, (bool, np.bool_)) for v in value)):
+        raise InputError(f"{owner}.{name} must be 3 bools (x, y, z), got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -336,14 +376,21 @@ class OSCConfig:
     """Measured normal force (N) above which the tool is taken to be in contact."""
 
     def __post_init__(self) -> None:
-        axes = tuple(self.task_axes)
-        if not axes or len(set(axes)) != len(axes) or any(a not in ALL_AXES for a in axes):
+        axes = tuple(self.task_axes) if isinstance(self.task_axes, (tuple, list)) else ()
+        if (
+            not axes
+            or len(set(axes)) != len(axes)
+            or any(not isinstance(a, (int, np.integer)) or isinstance(a, (bool, np.bool_)) or a not in ALL_AXES for a in axes)
+        ):
             raise ConfigError(f"task_axes must be distinct indices in 0..5, got {self.task_axes!r}")
         _per_axis("kp", self.kp, 0.0, 1e5)
         _per_axis("damping_ratio", self.damping_ratio, 0.0, 10.0)
-        if self.inertia_inverse not in ("robust", "plain"):
+        for name in ("compensate_coriolis", "compensate_null_space_bias"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        if not isinstance(self.inertia_inverse, str) or self.inertia_inverse not in ("robust", "plain"):
             raise ConfigError(f"inertia_inverse must be 'robust' or 'plain', got {self.inertia_inverse!r}")
-        if self.orientation_error not in ("axis_angle", "euler_zxz"):
+        if not isinstance(self.orientation_error, str) or self.orientation_error not in ("axis_angle", "euler_zxz"):
             raise ConfigError(f"orientation_error must be 'axis_angle' or 'euler_zxz', got {self.orientation_error!r}")
         for name in (
             "inverse_floor",
@@ -357,7 +404,7 @@ class OSCConfig:
             "contact_threshold",
         ):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+            if not (_real(value) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
         if self.inertia_inverse == "robust" and self.inverse_floor <= 0:
             raise ConfigError("inverse_floor must be > 0 with inertia_inverse='robust'")
@@ -368,12 +415,19 @@ class OSCConfig:
 @dataclass
 class MotionTarget:
     """Desired operational motion X_d, Xdot_d, Xddot_d (eq. 4.1); rotation is ignored for
-    position-only tasks."""
+    position-only tasks. Checked when made (shapes, finite, a rotation matrix; InputError),
+    the arrays kept as given where they are float64 already; not when a field is reassigned."""
 
     position: np.ndarray
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(6))
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+    def __post_init__(self) -> None:
+        self.position = _target_array("MotionTarget", "position", self.position, (3,))
+        self.rotation = _check_rotation("MotionTarget", "rotation", self.rotation)
+        self.velocity = _target_array("MotionTarget", "velocity", self.velocity, (6,))
+        self.acceleration = _target_array("MotionTarget", "acceleration", self.acceleration, (6,))
 
 
 @dataclass(frozen=True)
@@ -389,6 +443,12 @@ class ForceTarget:
     force_axes: tuple[bool, bool, bool]
     wrench: np.ndarray
     moment_axes: tuple[bool, bool, bool] = (False, False, False)
+
+    def __post_init__(self) -> None:  # checked, not converted (the controller caches by the arrays given)
+        _check_rotation("ForceTarget", "task_rotation", self.task_rotation)
+        _axes_flags("ForceTarget", "force_axes", self.force_axes)
+        _axes_flags("ForceTarget", "moment_axes", self.moment_axes)
+        _target_array("ForceTarget", "wrench", self.wrench, (6,))
 
 
 @dataclass
