@@ -25,11 +25,27 @@ checkpoint), TensorBoard logs and ``progress.csv`` in ``tb/``, ``evaluations.npz
 ``eval_freq`` and ``checkpoint_freq`` count env steps over all parallel envs.
 
 Resume (``--resume X.zip``) loads the model, and the replay buffer saved next to it if any,
-and trains on with ``reset_num_timesteps=False`` up to the total timesteps, in a new run folder
-whose config.yml records ``resumed_from``; the hyperparameters are the checkpoint's, and env
-kwargs and totals default to the original run's config.yml (the same ``--seed`` replays the
-original run's first episodes; pass another for fresh ones). Ctrl-C saves ``interrupted_model.zip``
-(and ``interrupted_replay_buffer.pkl``) in the run folder and exits with code 130.
+and trains on with ``reset_num_timesteps=False`` up to the total timesteps; the hyperparameters
+are the checkpoint's, and env kwargs and totals default to the original run's config.yml (the
+same ``--seed`` replays the original run's first episodes; pass another for fresh ones). A
+checkpoint of a run folder (``interrupted_model.zip``, ``final_model.zip`` or
+``checkpoints/*.zip`` with the run's config.yml) continues in that same run folder
+(``--run-root`` is not used): config.yml gets the new totals, ``resumed_from`` and one entry per
+resume in ``resumes`` (checkpoint, timesteps it started at, seed, the outcome before it), and
+its ``outcome.wall_time_s`` counts every segment; command.txt gets the resume's command line;
+the evaluations (``evaluations.npz``, ``eval_curve.csv``, the best mean reward that decides
+``best_model.zip``) go on from the run's own, those after the checkpoint dropped; TensorBoard
+events go on in ``tb/`` and the resumed segment's CSV log is ``tb/progress_from_<N>_steps.csv``.
+A checkpoint outside any run folder starts a new one, whose config.yml records ``resumed_from``.
+The checkpoint is checked first (:func:`js10_env.policy_files.check_policy_file`: intact, an SB3
+model, trained on ``--env``).
+
+Ctrl-C saves ``interrupted_model.zip`` (and ``interrupted_replay_buffer.pkl``) in the run folder
+and exits with code 130; ``js10 train --env ID --algo A --resume <run>/interrupted_model.zip``
+then continues the run to its total. A Ctrl-C while a model or replay buffer is being written
+(a checkpoint, the best model) is held until the file is complete. Every zip the run saves also
+holds :data:`js10_env.policy_files.IDENTITY_ENTRY` (env id and kwargs, observation and action
+layouts), which ``js10 eval`` checks against the env it runs the policy on.
 
 With ``n_envs > 1`` the envs run in SubprocVecEnv workers (forkserver start method), which
 re-import the main module: a script calling :func:`train` needs the ``if __name__ == "__main__":``
@@ -371,6 +387,60 @@ def _sigint_ignored() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+@contextlib.contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold Ctrl-C inside the block (writing a file) and raise KeyboardInterrupt after it, so that
+    no checkpoint is left half-written; a no-op where SIGINT is ignored already or off the main
+    thread."""
+    caught: list[int] = []
+    try:
+        if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+            previous = None
+        else:
+            previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    except ValueError:  # not the main thread
+        previous = None
+    if previous is None:
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
+
+
+def _stamp(path: str | Path, record: Mapping[str, Any] | None) -> None:
+    """Write the identity entry into the saved model zip ``path`` (SB3 adds ``.zip`` to a bare name)."""
+    if record is None:
+        return
+    from js10_env.policy_files import write_identity
+
+    target = Path(path)
+    write_identity(target if target.suffix else target.with_suffix(".zip"), dict(record))
+
+
+def _save_model(model: BaseAlgorithm, path: Path, record: Mapping[str, Any] | None) -> None:
+    """``model.save(path)`` with the identity entry, Ctrl-C held until the file is complete."""
+    with _sigint_deferred():
+        model.save(path)
+        _stamp(path, record)
+
+
+def _identity_record(env_id: str, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`js10_env.policy_files.identity` of ``env_id`` made with ``env_kwargs`` here."""
+    from js10_env.policy_files import identity
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*is out of date.*")
+        probe = _make_env(env_id, **env_kwargs)
+    try:
+        return identity(probe, env_id, dict(env_kwargs))
+    finally:
+        probe.close()
+
+
 def _close(env: VecEnv | None) -> None:
     if env is None:
         return
@@ -406,8 +476,10 @@ def _callback_classes() -> dict[str, type]:
     class CurveEvalCallback(EvalCallback):
         """EvalCallback that also logs ``eval/<metric>`` means and writes ``eval_curve.csv``."""
 
-        def __init__(self, *args: Any, csv_path: Path, **kwargs: Any) -> None:
+        def __init__(self, *args: Any, csv_path: Path, identity: Mapping[str, Any] | None = None, **kwargs: Any) -> None:
             super().__init__(*args, **kwargs)
+            self.identity = identity
+            """Written into best_model.zip each time it is saved."""
             self.csv_path = Path(csv_path)
             self.rows: list[dict[str, float]] = []
             self._metrics: list[dict[str, float]] = []
@@ -423,8 +495,12 @@ def _callback_classes() -> dict[str, type]:
 
         def _on_step(self) -> bool:
             n_before = len(self.evaluations_timesteps)
+            best_before = self.best_mean_reward
             self._metrics = []
             result = super()._on_step()
+            if self.best_mean_reward != best_before and self.best_model_save_path is not None:
+                with _sigint_deferred():
+                    _stamp(Path(self.best_model_save_path) / "best_model.zip", self.identity)
             if len(self.evaluations_timesteps) > n_before:
                 rewards = self.evaluations_results[-1]
                 lengths = self.evaluations_length[-1]
@@ -444,6 +520,27 @@ def _callback_classes() -> dict[str, type]:
                 self.write_csv()
             return result
 
+        def restore(self, run_dir: Path, until: int) -> None:
+            """Go on from the run's own evaluations up to ``until`` timesteps (a resume in the run
+            folder): evaluations.npz, eval_curve.csv and the best mean reward; later ones (after
+            the checkpoint) are dropped."""
+            import numpy as np
+
+            npz = run_dir / "evaluations.npz"
+            if npz.is_file():
+                with np.load(npz) as saved:
+                    keep = [i for i, t in enumerate(saved["timesteps"]) if int(t) <= until]
+                    self.evaluations_timesteps = [int(saved["timesteps"][i]) for i in keep]
+                    self.evaluations_results = [[float(x) for x in saved["results"][i]] for i in keep]
+                    self.evaluations_length = [[int(x) for x in saved["ep_lengths"][i]] for i in keep]
+                    if "successes" in saved.files:
+                        self.evaluations_successes = [[bool(x) for x in saved["successes"][i]] for i in keep if i < len(saved["successes"])]
+                if self.evaluations_results:
+                    self.best_mean_reward = max(sum(r) / len(r) for r in self.evaluations_results)
+            if self.csv_path.is_file():
+                with open(self.csv_path, newline="") as fh:
+                    self.rows = [row for row in csv.DictReader(fh) if float(row.get("timesteps") or 0) <= until]
+
         def write_csv(self) -> None:
             fields: list[str] = []
             for row in self.rows:
@@ -454,11 +551,17 @@ def _callback_classes() -> dict[str, type]:
                 writer.writerows(self.rows)
 
     class LatestBufferCheckpointCallback(CheckpointCallback):
-        """CheckpointCallback that keeps only the latest checkpoint's replay buffer (each is ~100 MB)."""
+        """CheckpointCallback that keeps only the latest checkpoint's replay buffer (each is ~100 MB),
+        writes the identity entry into each checkpoint and holds Ctrl-C while it saves."""
+
+        identity: Mapping[str, Any] | None = None
 
         def _on_step(self) -> bool:
             saving = self.n_calls % self.save_freq == 0
-            result = super()._on_step()
+            with _sigint_deferred():  # no half-written checkpoint on Ctrl-C
+                result = super()._on_step()
+                if saving:
+                    _stamp(self._checkpoint_path(extension="zip"), self.identity)
             if saving and self.save_replay_buffer:
                 latest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
                 for old in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*_steps.pkl"):
@@ -702,6 +805,12 @@ def train(
         resume_path = Path(resume).resolve()
         if not resume_path.is_file():
             raise TrainConfigError(f"--resume: no checkpoint at {resume_path}")
+        from js10_env.policy_files import PolicyFileError, check_policy_file
+
+        try:  # intact, an SB3 model, trained on env_id (its identity entry, .json, config.yml)
+            check_policy_file(resume_path, env_id)  # spaces against the env made with the kwargs it was trained with
+        except PolicyFileError as exc:
+            raise TrainConfigError(f"--resume: {exc}") from None
         saved_algo = detect_algo(resume_path)
         if saved_algo is not None and saved_algo != algo:
             raise TrainConfigError(f"--resume: {resume_path.name} was trained with {saved_algo}, not --algo {algo}")
@@ -782,9 +891,13 @@ def train(
                     model.load_replay_buffer(replay_buffer)
                 else:
                     warnings.warn(f"--resume: no replay buffer next to {resume_path}; {algo} continues with an empty buffer", stacklevel=2)
-        run_dir = _new_run_dir(run_root, env_id, algo, seed)
+        identity = _identity_record(env_id, merged_env_kwargs)
+        source_cfg = _source_config_path(resume_path) if resume_path is not None and source is not None else None
+        in_place = source_cfg is not None  # a checkpoint of a run folder: the run goes on there
+        run_dir = source_cfg.parent if source_cfg is not None else _new_run_dir(run_root, env_id, algo, seed)
         tb_dir = run_dir / "tb"
         ckpt_dir = run_dir / "checkpoints"
+        start_steps = int(model.num_timesteps)
         config: dict[str, Any] = {
             "env_id": env_id,
             "algo": algo,
@@ -807,6 +920,19 @@ def train(
             "git_commit": _git_commit(),
             "versions": _versions(),
         }
+        previous_wall = 0.0
+        if in_place:
+            assert source is not None
+            previous_outcome = source.get("outcome") or {}
+            previous_wall = float(previous_outcome.get("wall_time_s") or 0.0)
+            resumes = list(source.get("resumes") or [])
+            resumes.append({
+                "from": str(resume_path), "at_timesteps": start_steps, "total_timesteps": total, "seed": seed, "n_envs": n_envs,
+                "started_at": config["started_at"], "previous_outcome": previous_outcome or None,
+            })  # fmt: skip
+            kept = {k: source[k] for k in ("seed", "hyperparams", "hyperparams_overrides", "hyperparams_from", "started_at") if k in source}
+            config = {**source, **config, **kept, "resumes": resumes}
+            config.pop("outcome", None)
         _write_yaml(run_dir / "config.yml", config)
         equivalent = _equivalent_command(
             env_id,
@@ -825,45 +951,59 @@ def train(
             torch_threads,
         )
         argv = command if command is not None else shlex.join([sys.executable, *sys.argv])
-        (run_dir / "command.txt").write_text(f"# cwd\ncd {shlex.quote(os.getcwd())}\n# command line\n{argv}\n# equivalent js10 command\n{equivalent}\n")
+        record = f"# cwd\ncd {shlex.quote(os.getcwd())}\n# command line\n{argv}\n# equivalent js10 command\n{equivalent}\n"
+        if in_place:
+            with open(run_dir / "command.txt", "a") as fh:
+                fh.write(f"# resumed from {resume_path} at {start_steps} timesteps ({config['started_at']})\n{record}")
+        else:
+            (run_dir / "command.txt").write_text(record)
 
-        from stable_baselines3.common.logger import configure
+        from stable_baselines3.common.logger import CSVOutputFormat, Logger, configure, make_output_format
 
-        model.set_logger(configure(str(tb_dir), ["stdout", "csv", "tensorboard"] if verbose else ["csv", "tensorboard"]))
+        formats = ["stdout", "csv", "tensorboard"] if verbose else ["csv", "tensorboard"]
+        if in_place:  # the earlier segments' progress.csv stays; TensorBoard's events go on in tb/
+            tb_dir.mkdir(exist_ok=True)
+            outputs = [make_output_format(f, str(tb_dir)) for f in formats if f != "csv"]
+            outputs.append(CSVOutputFormat(str(tb_dir / f"progress_from_{start_steps}_steps.csv")))
+            model.set_logger(Logger(str(tb_dir), outputs))
+        else:
+            model.set_logger(configure(str(tb_dir), formats))
 
         classes = _callback_classes()
         cb_list: list[BaseCallback] = [classes["metrics"]()]
         if checkpoint_freq:
-            cb_list.append(
-                classes["checkpoint"](
-                    save_freq=max(checkpoint_freq // n_envs, 1), save_path=str(ckpt_dir), name_prefix=algo, save_replay_buffer=algo in OFF_POLICY
-                )
+            checkpoints = classes["checkpoint"](
+                save_freq=max(checkpoint_freq // n_envs, 1), save_path=str(ckpt_dir), name_prefix=algo, save_replay_buffer=algo in OFF_POLICY
             )
+            checkpoints.identity = identity
+            cb_list.append(checkpoints)
         else:
-            ckpt_dir.mkdir()
+            ckpt_dir.mkdir(exist_ok=True)
         if eval_env is not None:
-            cb_list.append(
-                classes["eval"](
-                    eval_env,
-                    csv_path=run_dir / "eval_curve.csv",
-                    n_eval_episodes=eval_episodes,
-                    eval_freq=max(eval_freq // n_envs, 1),
-                    log_path=str(run_dir),
-                    best_model_save_path=str(run_dir),
-                    deterministic=True,
-                    verbose=verbose,
-                )
+            evaluator = classes["eval"](
+                eval_env,
+                csv_path=run_dir / "eval_curve.csv",
+                n_eval_episodes=eval_episodes,
+                eval_freq=max(eval_freq // n_envs, 1),
+                log_path=str(run_dir),
+                best_model_save_path=str(run_dir),
+                deterministic=True,
+                verbose=verbose,
+                identity=identity,
             )
+            if in_place:
+                evaluator.restore(run_dir, start_steps)
+            cb_list.append(evaluator)
         cb_list.extend(callbacks or ())
 
-        start_steps, t0 = model.num_timesteps, time.perf_counter()
+        t0 = time.perf_counter()
 
         def outcome(status: str, model_file: Path) -> None:
             wall = time.perf_counter() - t0
             config["outcome"] = {
                 "status": status,
                 "num_timesteps": int(model.num_timesteps),
-                "wall_time_s": round(wall, 1),
+                "wall_time_s": round(previous_wall + wall, 1),  # every segment of the run
                 "env_steps_per_s": round((model.num_timesteps - start_steps) / wall, 1) if wall > 0 else None,
                 "model": str(model_file),
                 "replay_buffer": str(run_dir / "interrupted_replay_buffer.pkl") if status == "interrupted" and algo in OFF_POLICY else None,
@@ -880,13 +1020,13 @@ def train(
         except KeyboardInterrupt:
             model_file = run_dir / "interrupted_model.zip"
             with _sigint_ignored():  # a second Ctrl-C must not leave half-written files
-                model.save(model_file)
+                _save_model(model, model_file, identity)
                 if algo in OFF_POLICY:
                     model.save_replay_buffer(run_dir / "interrupted_replay_buffer.pkl")
                 outcome("interrupted", model_file)
             raise TrainingInterrupted(run_dir, model_file, int(model.num_timesteps)) from None
         model_file = run_dir / "final_model.zip"
-        model.save(model_file)
+        _save_model(model, model_file, identity)
         outcome("completed", model_file)
         return run_dir
     finally:
@@ -912,7 +1052,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--env-kwargs", nargs="+", type=parse_key_value, default=None, metavar="KEY=VALUE", help="keyword arguments for gym.make")
     parser.add_argument("--run-root", default="runs", metavar="DIR", help="root of the run folders (default runs/)")
-    parser.add_argument("--resume", default=None, metavar="CHECKPOINT.zip", help="continue a saved model up to --timesteps in a new run folder")
+    parser.add_argument(
+        "--resume", default=None, metavar="CHECKPOINT.zip", help="continue a saved model up to --timesteps in its run folder (a new one if it has none)"
+    )
     parser.add_argument(
         "--eval-freq", type=int, default=DEFAULT_EVAL_FREQ, metavar="N", help=f"evaluate every N env steps, 0 disables (default {DEFAULT_EVAL_FREQ})"
     )

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import csv
 import functools
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -100,20 +101,24 @@ def test_sac_run_folder(sac_run: Path) -> None:
 
 
 def test_resume_sac(sac_run: Path, tmp_path: Path) -> None:
-    ckpt = sac_run / "checkpoints" / "sac_200_steps.zip"
-    assert find_replay_buffer(ckpt) == sac_run / "checkpoints" / "sac_replay_buffer_200_steps.pkl"
+    run_dir = tmp_path / "copy" / sac_run.name  # resumed in its own run folder: a copy, to leave the fixture's as it is
+    shutil.copytree(sac_run, run_dir)
+    ckpt = run_dir / "checkpoints" / "sac_200_steps.zip"
+    assert find_replay_buffer(ckpt) == run_dir / "checkpoints" / "sac_replay_buffer_200_steps.pkl"
     argv = ["--env", ENV, "--algo", "sac", "--timesteps", "300", "--run-root", str(tmp_path), "--resume", str(ckpt), "--eval-freq", "0"]
     assert run_train([*argv, *QUIET, "--checkpoint-freq", "0"]) == 0
-    run_dir = only_run_dir(tmp_path, "sac")
+    assert not (tmp_path / "FreeMotion-v0").exists()  # the same run folder, not a new one under --run-root
     cfg = read_config(run_dir)
-    assert cfg["resumed_from"] == str(ckpt.resolve())
+    assert cfg["resumed_from"] == str(ckpt.resolve()) and cfg["total_timesteps"] == 300
+    assert [r["at_timesteps"] for r in cfg["resumes"]] == [200] and cfg["resumes"][0]["previous_outcome"]["status"] == "completed"
     assert cfg["hyperparams"]["learning_starts"] == 50  # the original run's
     assert cfg["outcome"]["resumed_replay_buffer"].endswith("sac_replay_buffer_200_steps.pkl")
     model = load_model(run_dir / "final_model.zip")
     assert model.num_timesteps == 300
-    # Already at the total: a clear error, no new folder.
+    assert "# resumed from" in (run_dir / "command.txt").read_text()
+    # Already at the total: a clear error, nothing written.
     assert run_train([*argv[:5], "200", *argv[6:], *QUIET]) == 2
-    assert len(list((tmp_path / "FreeMotion-v0").iterdir())) == 1
+    assert read_config(run_dir) == cfg
 
 
 def test_ppo_parallel_run(tmp_path: Path) -> None:
