@@ -5,7 +5,8 @@ loads one, :func:`check_policy_file` tells, each with a :class:`PolicyFileError`
 :class:`~js10_env.errors.ConfigError`) that names the file and what is wrong:
 
 - it is missing, not a zip, truncated, or its contents fail their CRC (a corrupt download or a
-  copy cut short);
+  copy cut short; a zip cut short can still open as the zip of its last member, ``policy.pth``
+  being one itself, and then lacks the entries below);
 - it is no SB3 model (no ``data`` or ``policy.pth``; ``data`` no JSON);
 - it was trained on another env id: the id recorded beside it (``<stem>.json``, written by
   :mod:`js10_env.agents.ship`), in its training run's ``config.yml``, or in the file itself
@@ -122,7 +123,7 @@ def check_policy_file(path: str | Path, env_id: str | None, env_kwargs: dict[str
         raise PolicyFileError(f"policy file {name!r} is corrupt: entry {bad!r} fails its CRC check")
     missing = [e for e in REQUIRED_ENTRIES if e not in names]
     if missing:
-        raise PolicyFileError(f"policy file {name!r} is no Stable-Baselines3 model: it lacks {missing} (has {names})")
+        raise PolicyFileError(f"policy file {name!r} ({size} bytes) is truncated or no Stable-Baselines3 model: it lacks {missing} (has {names[:8]})")
     try:
         data = json.loads(data_text)  # type: ignore[arg-type]
         ident = json.loads(raw_identity) if raw_identity is not None else {}

@@ -137,9 +137,9 @@ def test_missing_and_non_zip_files_are_refused(tmp_path: Path) -> None:
 def test_truncated_zip_is_refused(tmp_path: Path) -> None:
     path = _shipped_copy(tmp_path)
     data = path.read_bytes()
-    for keep in (len(data) // 2, len(data) - 10):
+    for keep in (1000, len(data) // 2, len(data) - 10):
         path.write_bytes(data[:keep])
-        with pytest.raises(PolicyFileError, match="corrupt or truncated"):
+        with pytest.raises(PolicyFileError, match="truncated"):
             check_policy_file(path, ENV)
 
 
@@ -160,7 +160,7 @@ def test_zip_that_is_no_sb3_model_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "model.zip"
     with zipfile.ZipFile(path, "w") as zf:
         zf.writestr("data", "{}")
-    with pytest.raises(PolicyFileError, match=r"no Stable-Baselines3 model.*policy\.pth"):
+    with pytest.raises(PolicyFileError, match=r"truncated or no Stable-Baselines3 model.*policy\.pth"):
         check_policy_file(path, ENV)
     with zipfile.ZipFile(path, "w") as zf:
         zf.writestr("data", "not json")
