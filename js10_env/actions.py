@@ -4,9 +4,27 @@ controller as an action (:meth:`ActionCodec.action_for`).
 Action (Box [-1, 1], out-of-range values clipped, NaN/inf refused), with k task motion axes::
 
     [offsets (k)] [log-stiffness (k)] [damping ratio (1)] [Polishing: force offset, Kd approach, Kd contact, log eps_th]
+    [null_space_actions: log k_o, log f(X_o), log joint-limit gain, posture offsets (6), posture gain]
 
-``fixed_gains`` keeps only the offsets. The decoded values are held for the next ``frame_skip``
-physics steps in a :class:`HeldCommand`.
+``fixed_gains`` keeps only the offsets (and the null-space dimensions). The decoded values are
+held for the next ``frame_skip`` physics steps in a :class:`HeldCommand`.
+
+The null-space dimensions (``null_space_actions``, ObstacleCircling-v1) shape how the redundancy
+is used; everything they set is a joint torque that the OSC projects through N^T (eq. 3.42), so
+the tool's task-space motion is unaffected to the model's accuracy:
+
+- ``log_obstacle_gain``: k_o of eq. 4.7, ``obstacle_gain * obstacle_gain_factor ** a``;
+- ``log_obstacle_influence``: f(X_o) of eq. 4.7, ``obstacle_influence * obstacle_influence_factor ** a``;
+- ``log_joint_limit_gain``: the joint-limit potential's gain, ``g * joint_limit_gain_factor ** a``
+  with g = ``joint_limit_gain`` (or ``joint_limit_gain_reference`` where that is 0), off at a = -1;
+- ``posture_offsets`` (6): the posture target q_pref = q_start + ``max_posture_offset * a`` per
+  joint, q_start the episode's start configuration;
+- ``posture_gain``: k = ``posture_gain_max * (a + 1) / 2`` of Gamma_p = A(q) k (q_pref - q) (damped
+  by the OSC's null-space dissipation -A k_vq qdot), off at a = -1.
+
+At a = 0 the three potentials are the constructor's (``exp(0)`` is exactly 1: the same episodes to
+the bit as without the null-space dimensions); :meth:`ActionCodec.action_for` gives that, with
+the posture gain off.
 """
 
 from __future__ import annotations
@@ -24,6 +42,8 @@ from js10_env.control.osc import ForceTarget
 from js10_env.errors import ConfigError, InputError
 
 _EYE3 = np.eye(3)  # the Polishing force target's task frame (never written)
+N_NULL_SPACE = 10
+"""Null-space dimensions: log k_o, log f(X_o), log joint-limit gain, 6 posture offsets, posture gain."""
 
 
 @dataclass
@@ -44,6 +64,16 @@ class HeldCommand:
     """eps_threshold of eq. 4.19 (m)."""
     force_target: ForceTarget | None = None
     """The force target of eq. 4.14-4.17 (Polishing)."""
+    obstacle_gain: float = 0.0
+    """k_o of eq. 4.7 (null-space actions; else the constructor's)."""
+    obstacle_influence: float = 0.0
+    """f(X_o) of eq. 4.7 (m)."""
+    joint_limit_gain: float = 0.0
+    """Gain of the null-space joint-limit potential (1/s^2; 0: off)."""
+    posture_offsets: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    """Posture target minus the episode's start configuration (rad)."""
+    posture_gain: float = 0.0
+    """Gain k of the posture torque A(q) k (q_pref - q) (1/s^2; 0: off)."""
 
 
 class ActionCodec:
@@ -72,6 +102,19 @@ class ActionCodec:
         self.motion_axes = np.array(task.motion_axes, dtype=np.intp)
         self.offset_scale = np.array([config.max_position_offset if ax < 3 else config.max_rotation_offset for ax in task.motion_axes])
         size = 2 * k + 1 + (4 if self.polishing else 0) if self.variable else k
+        self.null_space = config.null_space_actions
+        """Whether the null-space dimensions are appended (module docstring)."""
+        self.null_start = size
+        """Index of the first null-space dimension."""
+        self.obstacle_gain, self.obstacle_influence = config.obstacle_gain, config.obstacle_influence
+        self.joint_limit_gain = config.joint_limit_gain
+        self.log_obstacle_gain_factor = math.log(config.obstacle_gain_factor)
+        self.log_obstacle_influence_factor = math.log(config.obstacle_influence_factor)
+        self.log_joint_limit_factor = math.log(config.joint_limit_gain_factor)
+        self.joint_limit_centre = config.joint_limit_gain if config.joint_limit_gain > 0 else config.joint_limit_gain_reference
+        self.max_posture_offset, self.posture_gain_max = config.max_posture_offset, config.posture_gain_max
+        if self.null_space:
+            size += N_NULL_SPACE
         self.space = gym.spaces.Box(-1.0, 1.0, (size,), dtype=np.float32)
         self.layout = self._layout()
         """Action layout: name -> (start, stop)."""
@@ -85,6 +128,10 @@ class ActionCodec:
             if self.polishing:
                 layout |= {"force_offset": (2 * k + 1, 2 * k + 2), "kd_approach": (2 * k + 2, 2 * k + 3)}
                 layout |= {"kd_contact": (2 * k + 3, 2 * k + 4), "log_approach_threshold": (2 * k + 4, 2 * k + 5)}
+        if self.null_space:
+            j = self.null_start
+            layout |= {"log_obstacle_gain": (j, j + 1), "log_obstacle_influence": (j + 1, j + 2), "log_joint_limit_gain": (j + 2, j + 3)}
+            layout |= {"posture_offsets": (j + 3, j + 9), "posture_gain": (j + 9, j + 10)}
         return layout
 
     def _residual(self, config: EnvConfig) -> tuple[np.ndarray, np.ndarray | None]:
@@ -97,14 +144,24 @@ class ActionCodec:
         return scale.copy(), (self.action_for(**base).astype(np.float64) if base is not None else None)
 
     def action_for(
-        self, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0, approach_threshold: float | None = None
-    ) -> np.ndarray:
+        self, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0, approach_threshold: float | None = None,
+        *, obstacle_gain: float | None = None, obstacle_influence: float | None = None, joint_limit_gain: float | None = None,
+        posture_offsets: Any = None, posture_gain: float = 0.0,
+    ) -> np.ndarray:  # fmt: skip
         """The action (of the plain action space, before any residual) for zero offsets,
         stiffness ``kp`` (1/s^2) on every motion axis, damping ratio ``damping_ratio`` and, for
         Polishing, the eq. 4.19 gain ``kd_approach`` with its threshold ``approach_threshold`` (m;
         default the env's) and the after-impact gain ``kd_contact`` (1/s): the thesis controller
-        as an action. Values outside the env's ranges raise."""
+        as an action. With the null-space dimensions, the potentials' ``obstacle_gain``,
+        ``obstacle_influence`` and ``joint_limit_gain`` (default: the env's options, which the
+        action then reproduces exactly), the posture target's ``posture_offsets`` (rad, six, from
+        the start configuration; default zero) and ``posture_gain`` (1/s^2; default 0: off).
+        Values outside the env's ranges raise."""
         a = np.zeros(self.space.shape, dtype=np.float32)
+        if self.null_space:
+            self._null_space_action(a, obstacle_gain, obstacle_influence, joint_limit_gain, posture_offsets, posture_gain)
+        elif any(v is not None for v in (obstacle_gain, obstacle_influence, joint_limit_gain, posture_offsets)) or posture_gain:
+            raise ConfigError("obstacle_gain, obstacle_influence, joint_limit_gain, posture_offsets and posture_gain need null_space_actions=True")
         if not self.variable:
             return a
         lo, hi = self.log_k
@@ -131,6 +188,39 @@ class ActionCodec:
             a[2 * k + 4] = 2.0 * (math.log(threshold) - tlo) / (thi - tlo) - 1.0
         return np.clip(a, -1.0, 1.0)
 
+    def _null_space_action(
+        self, a: np.ndarray, obstacle_gain: float | None, obstacle_influence: float | None, joint_limit_gain: float | None,
+        posture_offsets: Any, posture_gain: float,
+    ) -> None:  # fmt: skip
+        """Write the null-space dimensions of ``a`` (see :meth:`action_for`)."""
+        j = self.null_start
+
+        def log_scaled(name: str, value: float | None, centre: float, log_factor: float) -> float:
+            if value is None or value == centre:
+                return 0.0
+            x = (math.log(value) - math.log(centre)) / log_factor if _finite(value) and value > 0 else math.nan
+            if not (math.isfinite(x) and -1.0 - 1e-9 <= x <= 1.0 + 1e-9):
+                f = math.exp(log_factor)
+                raise ConfigError(f"{name} must be within {centre / f:g}..{centre * f:g}, got {value!r}")
+            return min(max(x, -1.0), 1.0)
+
+        a[j] = log_scaled("obstacle_gain", obstacle_gain, self.obstacle_gain, self.log_obstacle_gain_factor)
+        a[j + 1] = log_scaled("obstacle_influence", obstacle_influence, self.obstacle_influence, self.log_obstacle_influence_factor)
+        jl = self.joint_limit_gain if joint_limit_gain is None else joint_limit_gain
+        if isinstance(jl, (int, float)) and not isinstance(jl, bool) and jl == 0:
+            a[j + 2] = -1.0
+        else:
+            a[j + 2] = log_scaled("joint_limit_gain (or 0: off)", jl, self.joint_limit_centre, self.log_joint_limit_factor)
+        if posture_offsets is not None:
+            off = np.asarray(posture_offsets, dtype=float)
+            m = self.max_posture_offset
+            if off.shape != (6,) or not np.all(np.isfinite(off)) or np.any(np.abs(off) > m * (1 + 1e-9)):
+                raise ConfigError(f"posture_offsets must be six values within +-{m:g} rad (max_posture_offset), got {posture_offsets!r}")
+            a[j + 3 : j + 9] = np.clip(off / m, -1.0, 1.0)
+        if not (_finite(posture_gain) and 0.0 <= posture_gain <= self.posture_gain_max):
+            raise ConfigError(f"posture_gain must be within 0..{self.posture_gain_max:g} (posture_gain_max), got {posture_gain!r}")
+        a[j + 9] = 2.0 * posture_gain / self.posture_gain_max - 1.0
+
     def prepare(self, action: Any) -> np.ndarray:
         """The action as float64, checked (shape, finite), clipped to the box and, with a
         residual base, added to the thesis action."""
@@ -153,6 +243,10 @@ class ActionCodec:
         command.threshold = self.approach_threshold
         if self.polishing:
             command.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, task.force_setpoint, 0.0, 0.0, 0.0]))
+        command.obstacle_gain, command.obstacle_influence = self.obstacle_gain, self.obstacle_influence
+        command.joint_limit_gain = self.joint_limit_gain
+        command.posture_offsets = np.zeros(6)
+        command.posture_gain = 0.0
 
     def decode(self, a: np.ndarray, command: HeldCommand) -> None:
         """Decode a prepared action into ``command`` and the controller's gains."""
@@ -180,6 +274,15 @@ class ActionCodec:
         if self.polishing:
             fz = task.force_setpoint + command.force_offset
             command.force_target = ForceTarget(_EYE3, (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
+        if self.null_space:
+            j = self.null_start
+            # exp(0) is exactly 1: action 0 gives the constructor's gains to the bit
+            command.obstacle_gain = self.obstacle_gain * math.exp(float(a[j]) * self.log_obstacle_gain_factor)
+            command.obstacle_influence = self.obstacle_influence * math.exp(float(a[j + 1]) * self.log_obstacle_influence_factor)
+            a_jl = float(a[j + 2])
+            command.joint_limit_gain = 0.0 if a_jl <= -1.0 else self.joint_limit_centre * math.exp(a_jl * self.log_joint_limit_factor)
+            command.posture_offsets = a[j + 3 : j + 9] * self.max_posture_offset
+            command.posture_gain = (float(a[j + 9]) + 1.0) * 0.5 * self.posture_gain_max
 
 
 def _finite(value: object) -> bool:

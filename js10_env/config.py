@@ -22,6 +22,10 @@ ACTION_MODES: tuple[str, ...] = ("variable_impedance", "fixed_gains")
 PHYSICS_LOOPS: tuple[str, ...] = ("auto", "per_step", "compiled")
 MODEL_DYNAMICS: tuple[str, ...] = ("auto", "compiled", "pinocchio")
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
+BOOL_OPTIONS: tuple[str, ...] = (
+    "thesis_setting", "exact_plant", "plant_randomization", "obstacle_avoidance", "terminate_on_collision", "record_trace", "null_space_actions",
+)  # fmt: skip
+"""The options that must be True or False."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +90,36 @@ class EnvConfig:
     :func:`~js10_env.control.osc.joint_limit_torque`); 0 leaves it off, as in the thesis."""
     joint_limit_margin: float = 0.4
     """Distance from a joint limit (rad, > 0) within which that potential acts."""
+    null_space_actions: bool = False
+    """ObstacleCircling only (True on ``JS10/ObstacleCircling-v1``): append the null-space
+    dimensions to the action (:mod:`js10_env.actions`): the obstacle potential's gain and
+    influence distance and the joint-limit potential's gain (log-scaled around ``obstacle_gain``,
+    ``obstacle_influence`` and ``joint_limit_gain``), and a posture target (offsets from the
+    episode's start configuration) with its gain. All of it acts through N^T, in the null space
+    of the tool's position task."""
+    obstacle_gain_factor: float = 10.0
+    """The obstacle-gain action spans ``obstacle_gain`` / f .. ``obstacle_gain`` * f (log-scaled,
+    ``obstacle_gain`` at action 0); f in (1, 1000]."""
+    obstacle_influence_factor: float = 2.0
+    """The influence action spans ``obstacle_influence`` / f .. ``obstacle_influence`` * f
+    (log-scaled); f in (1, 10], and with ``null_space_actions`` ``obstacle_influence`` * f <= 2 m."""
+    joint_limit_gain_factor: float = 10.0
+    """The joint-limit-gain action spans g / f .. g * f (log-scaled, g at action 0) and is off
+    (0) at action -1, where g is ``joint_limit_gain`` or, if that is 0,
+    ``joint_limit_gain_reference``; f in (1, 1000]."""
+    joint_limit_gain_reference: float = 200.0
+    """The centre (1/s^2, > 0) of the joint-limit-gain action when ``joint_limit_gain`` is 0
+    (then the thesis action, which has the potential off, is action -1)."""
+    max_posture_offset: float = 0.5
+    """Posture-target offset (rad) from the episode's start configuration at action +-1, per
+    joint; in (0, pi]."""
+    posture_gain_max: float = 25.0
+    """Posture gain k (1/s^2) at action +1 (linear, 0 at action -1): Gamma_p = A(q) k (q_pref - q),
+    damped by the OSC's null-space dissipation; in (0, 1e4]."""
+    circling_setting: Any = None
+    """ObstacleCircling's randomized setting: None or ``"v0"`` (the v0 ranges, drawn as
+    ``-v0`` draws them), ``"v1"`` (the feasible ranges of ``-v1``, :data:`~js10_env.tasks.CIRCLING_V1`)
+    or a :class:`~js10_env.tasks.CirclingSetting`."""
     impact_detect_force: float = 10.0
     """Measured F/T normal force (N) that detects the impact and switches on the after-impact
     damping (eq. 4.18): above the F/T noise and the tool's inertial reading on the approach
@@ -130,7 +164,7 @@ class EnvConfig:
         _choice("model_dynamics", self.model_dynamics, MODEL_DYNAMICS)
         if self.render_mode is not None:
             _choice("render_mode", self.render_mode, RENDER_MODES)
-        for name in ("thesis_setting", "exact_plant", "plant_randomization", "obstacle_avoidance", "terminate_on_collision", "record_trace"):
+        for name in BOOL_OPTIONS:
             _boolean(name, getattr(self, name))
         _integer("task_dof", self.task_dof, 3, 6)
         if self.task_dof not in (3, 6) or (self.task != "FreeMotion" and self.task_dof != 3):
@@ -146,6 +180,7 @@ class EnvConfig:
         _number("obstacle_influence", self.obstacle_influence, positive=True, high=2.0)
         _number("joint_limit_gain", self.joint_limit_gain, low=0.0)
         _number("joint_limit_margin", self.joint_limit_margin, positive=True, high=math.pi)
+        self._check_null_space()
         _interval("stiffness_range", self.stiffness_range, 0.0, 1e5, open_low=True)
         _interval("damping_ratio_range", self.damping_ratio_range, 0.0, 10.0)
         _interval("approach_threshold_range", self.approach_threshold_range, 0.0, 1.0, open_low=True)
@@ -160,6 +195,35 @@ class EnvConfig:
         if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
             raise ConfigError(f"reward_weights must be a dict of term name -> weight or None, got {self.reward_weights!r}")
         object.__setattr__(self, "osc", self.osc_config())
+
+    def _check_null_space(self) -> None:
+        """The null-space action options and the circling setting."""
+        from js10_env.tasks import circling_setting
+
+        if self.null_space_actions and self.task != "ObstacleCircling":
+            raise ConfigError(f"null_space_actions is for ObstacleCircling only, got task={self.task!r}")
+        for name, high in (("obstacle_gain_factor", 1000.0), ("obstacle_influence_factor", 10.0), ("joint_limit_gain_factor", 1000.0)):
+            value = getattr(self, name)
+            if not _is_real(value) or not 1.0 < value <= high:
+                raise ConfigError(f"{name} must be a number in (1, {high:g}], got {value!r}")
+        if self.null_space_actions and self.obstacle_influence * self.obstacle_influence_factor > 2.0:
+            raise ConfigError(
+                f"obstacle_influence * obstacle_influence_factor must be <= 2 m, got {self.obstacle_influence!r} * {self.obstacle_influence_factor!r}"
+            )
+        _number("joint_limit_gain_reference", self.joint_limit_gain_reference, positive=True)
+        _number("max_posture_offset", self.max_posture_offset, positive=True, high=math.pi)
+        _number("posture_gain_max", self.posture_gain_max, positive=True, high=1e4)
+        if self.circling_setting is not None and self.task != "ObstacleCircling":
+            raise ConfigError(f"circling_setting is for ObstacleCircling only, got task={self.task!r}")
+        object.__setattr__(self, "circling_setting", circling_setting(self.circling_setting))
+
+    def task_options(self) -> dict[str, Any]:
+        """The keyword arguments of the task's constructor besides ``thesis_setting``."""
+        if self.task == "FreeMotion":
+            return {"task_dof": self.task_dof}
+        if self.task == "ObstacleCircling":
+            return {"setting": self.circling_setting}
+        return {}
 
     def _check_plant(self) -> None:
         if self.plant_ranges is not None and not isinstance(self.plant_ranges, PlantRanges):

@@ -66,8 +66,7 @@ class JS10Env(gym.Env):
         if not isinstance(cfg, EnvConfig):
             raise ConfigError(f"config must be an EnvConfig, got {type(cfg).__name__}")
         self.config = cfg
-        task_options = {"task_dof": cfg.task_dof} if cfg.task == "FreeMotion" else {}
-        self.task: Task = TASKS[cfg.task](thesis_setting=cfg.thesis_setting, **task_options)
+        self.task: Task = TASKS[cfg.task](thesis_setting=cfg.thesis_setting, **cfg.task_options())
         self.is_polishing = cfg.task == "Polishing"
         self.reward_weights = self._reward_weights(cfg.reward_weights)
         self.frame_skip, self.render_mode = cfg.frame_skip, cfg.render_mode

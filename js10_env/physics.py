@@ -6,7 +6,8 @@ Two paths give the same episodes to the bit:
 
 - **compiled**: all physics steps of a policy step in one call of
   :func:`~js10_env.sim_loop.run_physics_steps` (model, obstacle and joint-limit potentials, the
-  control step, ``mj_step`` and the pad's contacts). Any step that needs Python (a possible
+  posture target of the null-space actions, the control step, ``mj_step`` and the pad's
+  contacts). Any step that needs Python (a possible
   instability, another contact, a joint limit, a force limit) is handed back, classified here
   (:meth:`PhysicsLoop._classify`) and the loop resumes.
 - **step by step**: one compiled control step (:func:`~js10_env.control.kernels.physics_step`)
@@ -59,6 +60,14 @@ class PhysicsLoop:
         self.terminate_on_collision = config.terminate_on_collision
         self.avoidance = potential is not None and config.obstacle_avoidance
         """Whether the obstacle potential of eq. 4.5-4.7 acts (ObstacleCircling)."""
+        self.null_space_actions = config.null_space_actions
+        """Whether each policy step's command sets the potentials' gains and the posture target."""
+        self.posture_gain = 0.0
+        """Gain k of the posture torque A(q) k (q_pref - q) (1/s^2; 0: off)."""
+        self.posture_start = np.zeros(model.nv)
+        """The episode's start configuration, from which the posture offsets count."""
+        self.posture_target = np.zeros(model.nv)
+        """q_pref of the present policy step."""
         self.q_lower = np.array(model.model.lowerPositionLimit)
         self.q_upper = np.array(model.model.upperPositionLimit)
         self._geoms()
@@ -185,6 +194,7 @@ class PhysicsLoop:
         """The model state at rest at ``q0`` (the plant already reset there), the F/T tared."""
         self.time = 0.0
         self.physics_step_count = 0
+        self.posture_start[:] = q0
         self.state = self.model.update(q0, np.zeros(6), check=False, out=self.ws_state)
         self._tare_with_static_tool()
         self._tare0 = self.ft_tare.copy()
@@ -229,6 +239,8 @@ class PhysicsLoop:
         """``frame_skip`` physics steps under ``command``; returns the steps' measurements (None
         if no step was valid) and whether the episode ended (:attr:`terminated_reason`)."""
         n_steps = self.frame_skip
+        if self.null_space_actions:
+            self._set_null_space(command)
         if self.ft_drift is not None:
             self._drift_tare()
         times, ref_pos, vel6, acc6 = self.references.physics(self.physics_step_count)
@@ -257,6 +269,20 @@ class PhysicsLoop:
             return None, terminated
         return self._batch(records, times, ref_pos, normal, touch, done), terminated
 
+    def _set_null_space(self, command: HeldCommand) -> None:
+        """The null-space actions' settings for this policy step (:mod:`js10_env.actions`): the
+        potentials' gains and influence (held in the potential and the compiled loop's inputs)
+        and the posture target."""
+        self.joint_limit_gain = command.joint_limit_gain
+        self.posture_gain = command.posture_gain
+        np.add(self.posture_start, command.posture_offsets, out=self.posture_target)
+        potential = self.potential
+        if potential is not None:
+            potential.gain, potential.influence = command.obstacle_gain, command.obstacle_influence
+            if self._loop is not None:
+                floats = self._loop["floats"]
+                floats[sim_loop.F_OBSTACLE_GAIN], floats[sim_loop.F_OBSTACLE_INFLUENCE] = potential.gain, potential.influence
+
     def _fused_records(self) -> tuple[np.ndarray, ...]:
         view = self.ws
         return view["positions"], view["torques"], view["speeds"], view["orientation_errors"], view["demands"]
@@ -271,7 +297,7 @@ class PhysicsLoop:
             latched = float(self.contact_latched)
             view["approach"][:] = (task.surface_z, command.kd_approach, command.threshold, command.kd_contact, self.impact_detect_force, latched)
         view["target_rotation"][:] = command.target_rotation
-        gains[6][2] = avoid or bool(self.joint_limit_gain)  # flags: a null-space torque computed from the packed state
+        gains[6][2] = avoid or bool(self.joint_limit_gain) or bool(self.posture_gain)  # flags: a null-space torque computed from the packed state
         return gains
 
     def _run_compiled(
@@ -292,7 +318,7 @@ class PhysicsLoop:
             step, code = run_physics_steps(
                 ints, floats, start, n_steps, self.workspace, loop["terms"], *loop["chain"], *loop["views"], self._ft_xmat, *gains,
                 target_pos, vel6, acc6, noise_rows, view["zero_null"], *loop["psp"], center, self.q_lower, self.q_upper,
-                *plant.contact_arrays(), normal,
+                self.posture_target, self.posture_gain, *plant.contact_arrays(), normal,
             )  # fmt: skip
             ran = step - start + (1 if code == sim_loop.NEEDS_PYTHON else 0)  # mj_steps taken
             self.physics_step_count += ran
@@ -347,12 +373,16 @@ class PhysicsLoop:
         return self.frame_skip, False
 
     def _null_torque(self, state: ModelState, avoid: bool, initial: np.ndarray | None) -> np.ndarray | None:
-        """The obstacle potential's (eq. 4.6) and the joint-limit potential's null-space torques."""
+        """The obstacle potential's (eq. 4.6), the joint-limit potential's and the posture
+        target's null-space torques (summed in this order, as the compiled loop does)."""
         null_torque = self.potential.torque(state) if avoid else initial  # type: ignore[union-attr]
         if self.joint_limit_gain:
             jl_torque = joint_limit_null_torque if HAVE_NUMBA else joint_limit_torque
             jl = jl_torque(state.q, state.mass_matrix, self.q_lower, self.q_upper, self.joint_limit_gain, self.joint_limit_margin)
             null_torque = jl if null_torque is None or (not avoid and null_torque is initial) else null_torque + jl
+        if self.posture_gain:
+            posture = sim_loop.posture_null_torque(state.q, state.mass_matrix, self.posture_target, self.posture_gain)
+            null_torque = posture if not (avoid or self.joint_limit_gain) else null_torque + posture  # type: ignore[operator]
         return null_torque
 
     def _fused_control_step(

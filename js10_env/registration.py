@@ -3,7 +3,9 @@
 - ``-v0``: one fixed plant (``PlantEffects()``), frozen: the same episodes to the bit as when
   the v0 scores were published (``tests/test_episode_digests.py``).
 - ``-v1``: a new plant per episode from :class:`~js10_env.randomization.PlantRanges`
-  (``plant_randomization=True``); everything else as v0.
+  (``plant_randomization=True``); ObstacleCircling-v1 also has the null-space actions
+  (``null_space_actions=True``) and the feasible randomized setting (``circling_setting="v1"``,
+  docs/obstacle.md); everything else as v0.
 """
 
 from __future__ import annotations
@@ -17,7 +19,16 @@ V1_IDS: tuple[str, ...] = tuple(f"JS10/{name}-v1" for name in TASKS)
 ENV_IDS: tuple[str, ...] = V0_IDS + V1_IDS
 """Every registered id: the v0 ids, then the v1 ids."""
 VERSION_KWARGS: dict[str, dict[str, object]] = {"v0": {}, "v1": {"plant_randomization": True}}
-"""The env kwargs that make each version."""
+"""The env kwargs that make each version, for every task."""
+TASK_VERSION_KWARGS: dict[tuple[str, str], dict[str, object]] = {
+    ("ObstacleCircling", "v1"): {"null_space_actions": True, "circling_setting": "v1"},
+}
+"""Further env kwargs of one task's version (over :data:`VERSION_KWARGS`)."""
+
+
+def version_kwargs(task: str, version: str) -> dict[str, object]:
+    """The env kwargs that make ``JS10/<task>-<version>`` (besides ``task``)."""
+    return {**VERSION_KWARGS[version], **TASK_VERSION_KWARGS.get((task, version), {})}
 
 
 def register_envs() -> None:
@@ -26,7 +37,7 @@ def register_envs() -> None:
 
     for name, task_cls in TASKS.items():
         steps = int(round(task_cls.duration / (0.001 * 20)))
-        for version, kwargs in VERSION_KWARGS.items():
+        for version in VERSION_KWARGS:
             env_id = f"JS10/{name}-{version}"
             if env_id not in gym.registry:
-                gym.register(id=env_id, entry_point=JS10Env, kwargs={"task": name, **kwargs}, max_episode_steps=steps)
+                gym.register(id=env_id, entry_point=JS10Env, kwargs={"task": name, **version_kwargs(name, version)}, max_episode_steps=steps)

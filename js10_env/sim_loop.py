@@ -2,7 +2,8 @@
 
 :func:`run_physics_steps` runs the ``frame_skip`` physics steps of one policy step without
 returning to Python: at each one the analytic model (:func:`js10_env.chain.chain_terms`), the
-null-space torque of the obstacle's potential (eq. 4.5-4.7), the null-space joint-limit potential, the env's control step
+null-space torque of the obstacle's potential (eq. 4.5-4.7), the null-space joint-limit potential, the
+posture target of the null-space actions (:func:`posture_null_torque`), the env's control step
 (:func:`js10_env.control.kernels.physics_step`: F/T reading, eq. 4.18-4.19, the OSC, the
 records), ``mj_step`` itself and the pad's contacts and friction
 (:func:`js10_env.control.kernels.surface_contact_friction`). It is the same arithmetic, in the
@@ -349,6 +350,8 @@ if HAVE_NUMBA:
         obstacle_center: np.ndarray,
         q_lower: np.ndarray,
         q_upper: np.ndarray,
+        posture_target: np.ndarray,
+        posture_gain: float,
         velocity: np.ndarray,
         com: np.ndarray,
         xfrc: np.ndarray,
@@ -371,7 +374,8 @@ if HAVE_NUMBA:
         off_ncon, off_nl = ints[I_OFF_NCON] // 4, ints[I_OFF_NL] // 4
         friction, avoid = ints[I_FRICTION] != 0, ints[I_AVOID] != 0
         jl_gain, jl_margin = floats[F_JL_GAIN], floats[F_JL_MARGIN]
-        null_from_state = avoid or jl_gain != 0.0
+        potentials = avoid or jl_gain != 0.0
+        null_from_state = potentials or posture_gain != 0.0
         force_limit = floats[F_FORCE_LIMIT]
         ints[I_PENDING] = 0
         for i in range(start, stop):
@@ -389,6 +393,9 @@ if HAVE_NUMBA:
                 if jl_gain != 0.0:
                     jl = joint_limit_null_torque(w.q, w.mass_matrix, q_lower, q_upper, jl_gain, jl_margin)
                     null_torque = jl if not avoid else null_torque + jl
+                if posture_gain != 0.0:  # the posture target of the null-space actions
+                    posture = posture_null_torque(w.q, w.mass_matrix, posture_target, posture_gain)
+                    null_torque = posture if not potentials else null_torque + posture
             status = physics_step(
                 ws, pose, jac, mass, nle, grav, jdq, qpos, qvel, ctrl, sensordata, ft_xmat, kp, kv, omega, omega_bar,
                 wrench_desired, force_integral, flags, params, target_positions, target_velocities, target_accelerations,
@@ -426,3 +433,18 @@ def terms_record(n: int) -> np.ndarray:
     f8 = np.float64
     dtype = np.dtype([("pose", f8, (4, 4)), ("jac", f8, (6, n)), ("mass", f8, (n, n)), ("nle", f8, (n,)), ("grav", f8, (n,)), ("jdq", f8, (6,))])
     return np.zeros(1, dtype=dtype)
+
+
+@_jit
+def posture_null_torque(q: np.ndarray, mass: np.ndarray, target: np.ndarray, gain: float) -> np.ndarray:
+    """Gamma_p = A(q) k (q_pref - q): the posture target of the null-space actions
+    (:mod:`js10_env.actions`) as a joint torque, which the OSC projects through N^T (eq. 3.42)
+    and damps by its null-space dissipation; the same function on both physics paths."""
+    n = q.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += mass[i, j] * (gain * (target[j] - q[j]))
+        out[i] = acc
+    return out

@@ -363,6 +363,71 @@ class SingularApproachTask(Task):
         }
 
 
+@dataclass(frozen=True)
+class CirclingSetting:
+    """The ranges of ObstacleCircling's randomized setting (``-v1``; ``-v0`` keeps its own draw).
+
+    Each reset draws, in this order: the circle centre, the nominal (0.85, 0, 0.9) m plus a
+    uniform offset within +-``circle_center`` per axis; the radius, 0.2 m times
+    uniform(``circle_radius_scale``); the period, 4 s times uniform(``circle_period_scale``); the
+    obstacle centre, the drawn circle's centre plus uniform(``obstacle_low``, ``obstacle_high``)
+    per axis. The obstacle is placed relative to the circle because the relative placement is
+    what decides whether the redundancy can keep the forearm clear
+    (``benchmarks/obstacle_feasibility.py``, docs/obstacle.md). Its radius is the thesis's 0.08 m.
+    """
+
+    circle_center: tuple[float, float, float] = (0.02, 0.02, 0.02)
+    """Half-widths (m, >= 0) of the circle centre's uniform offset from (0.85, 0, 0.9)."""
+    circle_radius_scale: tuple[float, float] = (0.95, 1.05)
+    """(min, max) factor on the 0.2 m radius, within [0.5, 1.5]."""
+    circle_period_scale: tuple[float, float] = (0.9, 1.1)
+    """(min, max) factor on the 4 s period, within [0.5, 2]."""
+    obstacle_low: tuple[float, float, float] = (-0.03, 0.14, -0.34)
+    """Lowest obstacle centre minus circle centre (m), per axis."""
+    obstacle_high: tuple[float, float, float] = (0.01, 0.18, -0.30)
+    """Highest obstacle centre minus circle centre (m), per axis, >= ``obstacle_low``."""
+
+    def __post_init__(self) -> None:
+        _triple("circle_center", self.circle_center, 0.0, 0.1)
+        _pair("circle_radius_scale", self.circle_radius_scale, 0.5, 1.5)
+        _pair("circle_period_scale", self.circle_period_scale, 0.5, 2.0)
+        _triple("obstacle_low", self.obstacle_low, -0.5, 0.5)
+        _triple("obstacle_high", self.obstacle_high, -0.5, 0.5)
+        if any(lo > hi for lo, hi in zip(self.obstacle_low, self.obstacle_high, strict=True)):
+            raise ConfigError(f"obstacle_low must be <= obstacle_high per axis, got {self.obstacle_low!r} and {self.obstacle_high!r}")
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _triple(name: str, value: object, low: float, high: float) -> None:
+    if not (isinstance(value, (tuple, list)) and len(value) == 3 and all(_is_number(v) and low <= v <= high for v in value)):
+        raise ConfigError(f"{name} must be three numbers within [{low:g}, {high:g}], got {value!r}")
+
+
+def _pair(name: str, value: object, low: float, high: float) -> None:
+    ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(_is_number(v) and low <= v <= high for v in value)
+    if not ok or value[0] > value[1]:  # type: ignore[index]
+        raise ConfigError(f"{name} must be (min, max) with {low:g} <= min <= max <= {high:g}, got {value!r}")
+
+
+CIRCLING_V1 = CirclingSetting()
+"""The ``-v1`` setting (docs/obstacle.md gives the measurement behind each range)."""
+
+
+def circling_setting(value: object) -> CirclingSetting | None:
+    """``EnvConfig.circling_setting`` resolved: None for the v0 draw (None or ``"v0"``), the
+    :data:`CIRCLING_V1` setting for ``"v1"``, or the :class:`CirclingSetting` given."""
+    if value is None or value == "v0":
+        return None
+    if value == "v1":
+        return CIRCLING_V1
+    if isinstance(value, CirclingSetting):
+        return value
+    raise ConfigError(f"circling_setting must be None, 'v0', 'v1' or a CirclingSetting, got {value!r}")
+
+
 class ObstacleCirclingTask(Task):
     """Thesis 5.3 (Fig. 5.15-5.16): the tool circles (3 position axes) beside a sphere placed
     where the forearm would sweep through it; only the redundancy can keep the links clear."""
@@ -371,8 +436,12 @@ class ObstacleCirclingTask(Task):
     duration = 5.0
     thesis_figure = "Fig. 5.15-5.16"
 
-    def __init__(self, thesis_setting: bool = False) -> None:
+    def __init__(self, thesis_setting: bool = False, setting: CirclingSetting | None = None) -> None:
         super().__init__(thesis_setting)
+        if setting is not None and not isinstance(setting, CirclingSetting):
+            raise ConfigError(f"setting must be a CirclingSetting or None, got {setting!r}")
+        self.setting = setting
+        """The randomized setting's ranges (None: the v0 draw)."""
         self.nominal = Circle(np.array([0.85, 0.0, 0.9]), 0.2, 4.0)
         self.nominal_obstacle = SphereObstacle((0.84, 0.12, 0.58), 0.08)
         self.q_seed = np.radians([0.0, -30.0, 30.0, 0.0, -60.0, 0.0])
@@ -391,9 +460,22 @@ class ObstacleCirclingTask(Task):
         if self.thesis_setting:
             self.circle, self.obstacle = Circle(n.center.copy(), n.radius, n.period), self.nominal_obstacle
             return
+        if self.setting is not None:
+            self._draw(rng, self.setting)
+            return
         self.circle = Circle(n.center + rng.uniform(-0.02, 0.02, 3), n.radius * rng.uniform(0.95, 1.05), n.period * rng.uniform(0.9, 1.1))
         c = np.array(self.nominal_obstacle.center) + rng.uniform(-0.02, 0.02, 3)
         self.obstacle = SphereObstacle(tuple(c), self.nominal_obstacle.radius)
+
+    def _draw(self, rng: np.random.Generator, setting: CirclingSetting) -> None:
+        """One setting from ``setting``'s ranges (:class:`CirclingSetting`, in its order)."""
+        n = self.nominal
+        center = n.center + rng.uniform(-1.0, 1.0, 3) * np.asarray(setting.circle_center)
+        radius = n.radius * rng.uniform(*setting.circle_radius_scale)
+        period = n.period * rng.uniform(*setting.circle_period_scale)
+        self.circle = Circle(center, radius, period)
+        low, high = np.asarray(setting.obstacle_low), np.asarray(setting.obstacle_high)
+        self.obstacle = SphereObstacle(tuple(center + low + rng.uniform(0.0, 1.0, 3) * (high - low)), self.nominal_obstacle.radius)
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.circle.at(t)
