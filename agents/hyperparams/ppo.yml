@@ -103,8 +103,23 @@ JS10/FreeMotion-v1:
 JS10/SingularApproach-v1:
   <<: *ppo-singular
 
+# ObstacleCircling-v1 has the null-space actions (js10_env/actions.py): 17 dims, the v0 layout's 7
+# (offsets 3, log-stiffness 3, zeta) and then log k_o, log f(X_o), log joint-limit gain, 6 posture
+# offsets, posture gain. The residual base reproduces the v0 entry's controller (k_o 1e-2, joint-limit
+# gain 200 at action 0, posture off at -1). residual_scale: the v0 part as on v0 (stiffness fixed);
+# log k_o 0.5 (1e-2 x 10^+-0.5: 3.2e-3..3.2e-2), log f(X_o) 1.0 (0.15 m x 2^+-1: 0.075..0.3 m), the
+# joint-limit gain 0.5 (200 x 10^+-0.5: 63..630; the policy cannot switch it off), posture offsets 1.0
+# (the whole +-0.5 rad per joint from the start configuration), posture gain 2.0 (from its base -1:
+# off for a residual <= 0, the whole 0-25 1/s^2 for residuals 0..1, so a fresh policy, whose mean
+# residual is ~0, starts at the baseline). All of them act in the null space of the tool's position
+# task (docs/obstacle.md).
 JS10/ObstacleCircling-v1:
   <<: *ppo-obstacle
+  env_kwargs:
+    obstacle_gain: 1.0e-2
+    joint_limit_gain: 200.0
+    residual_base: {kp: 2500.0}
+    residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25, 0.5, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0]
 
 JS10/Polishing-v1:
   <<: *ppo-polishing
