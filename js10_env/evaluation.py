@@ -278,6 +278,9 @@ def load_sb3_model(path: str | Path, meta: Mapping[str, Any] | None = None) -> P
     it cannot be loaded."""
     path = Path(path)
     meta = meta or {}
+    from js10_env.policy_files import check_policy_file
+
+    check_policy_file(path, meta.get("env_id"))  # missing, truncated, corrupt, another env id or layout: a clear error
     try:
         from js10_env.agents.train import load_model
     except ImportError:  # js10_env.agents not importable: detect the algorithm ourselves

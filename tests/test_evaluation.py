@@ -425,3 +425,16 @@ def test_split_rows_and_the_ood_verdict_tolerances() -> None:
     assert rows["ood `heavy_payload`"].endswith("**worse** |")
     assert rows["ood `noisy_ft`"].endswith("**worse** |") and "ended early: 0.33 vs 0 NO" in rows["ood `noisy_ft`"]
 
+
+
+def test_eval_refuses_a_corrupt_policy_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """js10 eval checks a policy file before loading it (js10_env.policy_files): a truncated zip
+    gives a clear error naming the file, exit 2."""
+    from js10_env.shipped import get_policy
+
+    good = get_policy("shipped:SingularApproach-v0/ppo_seed0").path
+    bad = tmp_path / "ppo_seed0.zip"
+    bad.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    assert cli.main(["eval", "--env", "JS10/SingularApproach-v0", "--policy", str(bad), "--episodes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "js10 eval: error:" in err and "ppo_seed0.zip" in err

@@ -13,6 +13,7 @@ from js10_env import ENV_IDS, cli
 from js10_env.baselines import BASELINES
 from js10_env.errors import ConfigError, ModelFileError
 from js10_env.evaluation import EvalResult, env_id_for_policy_dir, evaluate, policy_env_id
+from js10_env.randomization import OOD_PLANTS
 from js10_env.shipped import PREFIX, get_policy, list_policies, load_policy, policies_dir, shipped_policies
 
 NAME = "shipped:SingularApproach-v0/ppo_seed0"
@@ -86,7 +87,9 @@ def test_bench_names_shipped_policies(tmp_path: Path) -> None:
     from js10_env.bench import bench_jobs, learned_markdown
 
     jobs = bench_jobs(["shipped:Polishing-v0/ppo_seed0", "Polishing/ppo_seed1", "Polishing-v0/ppo_seed2", "polishing-eq4.19"])
-    assert [j.spec for j in jobs] == ["baseline:polishing-eq4.19", *(f"shipped:Polishing-v0/ppo_seed{s}" for s in range(3))]
+    plain = [j for j in jobs if not j.split]  # the best thesis variant also gets its -v1 split rows
+    assert [j.spec for j in plain] == ["baseline:polishing-eq4.19", *(f"shipped:Polishing-v0/ppo_seed{s}" for s in range(3))]
+    assert {(j.env_id, j.spec) for j in jobs if j.split} == {("JS10/Polishing-v1", "baseline:polishing-eq4.19")}
     with pytest.raises(ConfigError, match=r"unknown name\(s\) \['Polishing-v0/nope'\]"):
         bench_jobs(["Polishing-v0/nope"])
     record = EvalResult("JS10/Polishing-v0", "shipped:Polishing-v0/ppo_seed0", 1, 0, {}, {}, {}, 1.0, 0.0)
@@ -100,6 +103,8 @@ def test_js10_list(capsys: pytest.CaptureFixture[str]) -> None:
         [["env", e, e] for e in ENV_IDS]
         + [["baseline", f"baseline:{v.name}", v.env_id] for v in BASELINES.values()]
         + [["shipped", n, get_policy(n).env_id] for n in list_policies()]
+        + [["plant", "nominal", "any"]]
+        + [["plant", name, "Polishing" if name.endswith("_surface") else "any"] for name in OOD_PLANTS]
     )
     assert cli.main(["list", "shipped"]) == 0
     assert [ln.split()[1] for ln in capsys.readouterr().out.splitlines()] == list_policies()
