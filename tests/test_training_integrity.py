@@ -50,7 +50,12 @@ def interrupted_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int
     """A SAC run to TOTAL steps Ctrl-C'd after its first checkpoint: (run folder, steps done, stderr)."""
     root = tmp_path_factory.mktemp("runs")
     command = [*TRAIN, "--timesteps", str(TOTAL), "--run-root", str(root), *EVERY, "--hyperparams", *SMALL]
-    proc = subprocess.Popen(command, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    # SIGINT back to its default in the child: a shell running this suite in the background (CI
+    # without job control) passes SIGINT down ignored, and Python then installs no KeyboardInterrupt
+    proc = subprocess.Popen(
+        command, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # noqa: PLW1509 - the child only resets a signal
+    )  # fmt: skip
     try:
         deadline = time.monotonic() + 180
         while not list(root.glob("FreeMotion-v0/*/checkpoints/sac_*_steps.zip")):  # training is under way
