@@ -411,6 +411,59 @@ def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, st
     return cells, ok
 
 
+def split_verdicts(records: Sequence[EvalResult]) -> list[tuple[str, str, str, str, bool]]:
+    """(env id, split, plant, row text, ok) per v1 task and split row with a learned policy."""
+    from js10_env.randomization import SPLITS
+    from js10_env.registration import V1_IDS
+
+    out = []
+    for env_id in V1_IDS:
+        base_spec, criteria = BEAT_CRITERIA[_v0_id(env_id)]
+        rows = [r for r in records if r.env_id == env_id]
+        for split in SPLITS:
+            for plant in dict.fromkeys(r.plant for r in rows if r.split == split):
+                group = [r for r in rows if r.split == split and r.plant == plant]
+                base = next((r for r in group if r.policy == base_spec), None)
+                learned = [r for r in group if not r.policy.startswith("baseline:")]
+                candidates = [r for r in learned if r.policy.endswith("seeds pooled)")] or learned
+                for r in candidates if base is not None else []:
+                    cells, ok = _row_cells(r, base, criteria, split == "ood")
+                    out.append((env_id, split, plant, f"`{r.policy}` vs `{base_spec}`: {'; '.join(cells)}", ok))
+    return out
+
+
+def split_matrix_markdown(records: Sequence[EvalResult]) -> str:
+    """The -v1 verdicts in one table: a row per task, a column per split row (nominal,
+    randomized, each OOD plant); every cell from :func:`split_verdicts` (results.md has the
+    criteria behind each cell and the score tables)."""
+    from js10_env.randomization import OOD_PLANTS
+    from js10_env.registration import V1_IDS
+
+    verdicts = split_verdicts(records)
+    if not any(r.split for r in records):
+        return ""
+    columns = [("nominal", ""), ("randomized", ""), *(("ood", p) for p in OOD_PLANTS)]
+    head = "| task | " + " | ".join(p or s for s, p in columns) + " |\n|---|" + "---|" * len(columns) + "\n"
+    lines = []
+    for env_id in V1_IDS:
+        if not any(r.env_id == env_id for r in records):
+            continue
+        cells = []
+        for split, plant in columns:
+            found = [ok for e, s, p, _, ok in verdicts if (e, s, p) == (env_id, split, plant)]
+            ood = split == "ood"
+            cells.append("—" if not found else ("no worse" if ood else "**beats it**") if found[0] else ("**worse**" if ood else "does not beat it"))
+        if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
+            cells = ["no learned -v1 policy"] + [""] * (len(columns) - 1)
+        lines.append(f"| {env_id} | " + " | ".join(cells) + " |")
+    note = (
+        "Learned -v1 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
+        "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) and no "
+        "early end where it finishes. The criteria behind each cell and the score tables per split: `results/results.md`."
+    )
+    return "#### On plants they never saw: the -v1 verdicts per split\n\n" + note + "\n\n" + head + "\n".join(lines) + "\n"
+
+
 def split_verdict_markdown(records: Sequence[EvalResult]) -> str:
     """Per v1 task and split (and OOD plant): does the learned v1 policy (pooled over its seeds)
     beat the best thesis variant (nominal, randomized: the v0 criteria) or stay no worse than it
@@ -470,7 +523,8 @@ def summary_markdown(records: Sequence[EvalResult], command: str, split_records:
         "",
         markdown_table(records, which="primary", heading_level=4, notes=False).rstrip(),
     ]
-    for part in (verdict_markdown(records), splits_markdown(split_records), split_verdict_markdown(split_records), learned_markdown(records)):
+    trained = [*records, *(r for r in split_records if r.split == "randomized")]
+    for part in (verdict_markdown(records), split_matrix_markdown(split_records), learned_markdown(trained)):
         if part:
             lines += ["", part.rstrip()]
     return "\n".join(lines) + "\n"
@@ -589,20 +643,40 @@ def run_bench(
     figures: list[Path] = []
     if plots:
         figures = make_all_figures(out, out, log=lambda s: console.print("  " + s, highlight=False))
-    plain, split_records = [r for r in records if not r.split], [r for r in records if r.split]
-    md = results_markdown(plain, command, figures, [r for _, r in traced], split_records)
-    summary = summary_markdown(plain, command, split_records)
-    (out / "results.md").write_text(md)
-    (out / "summary.md").write_text(summary)
-    print_tables(plain, which="primary", console=Console())
+    write_markdown(out, records, [r for _, r in traced], figures, command, readme)
+    print_tables([r for r in records if not r.split], which="primary", console=Console())
     if readme is not None:
-        replace_readme_section(readme, summary)
         console.print(f"updated {readme} between {README_START} and {README_END}", highlight=False)
     wrote = f"{out}/results.json, results.md, summary.md" + (f", {len(figures)} figures" if figures else "")
     console.print(f"js10 bench: done in {time.perf_counter() - t0:.0f} s; wrote {wrote}", highlight=False)
     if failures:
         raise BenchError(f"{len(failures)} run(s) failed (the others' results were written):\n  " + "\n  ".join(failures), failures, records)
     return records
+
+
+def write_markdown(
+    out: Path, records: Sequence[EvalResult], thesis: Sequence[EvalResult], figures: Sequence[Path], command: str, readme: str | Path | None
+) -> None:
+    """results.md, summary.md and (``readme``) the README's block from the records."""
+    plain, split_records = [r for r in records if not r.split], [r for r in records if r.split]
+    (out / "results.md").write_text(results_markdown(plain, command, figures, thesis, split_records))
+    summary = summary_markdown(plain, command, split_records)
+    (out / "summary.md").write_text(summary)
+    if readme is not None:
+        replace_readme_section(readme, summary)
+
+
+def rewrite_markdown(out: str | Path, command: str, readme: str | Path | None = None) -> None:
+    """Write results.md, summary.md and the README block anew from ``out``'s saved records
+    (results.json, thesis_setting.json, the figures), running nothing: for a change of the
+    Markdown layout only. The command recorded is the run's own (the records' ``command``)."""
+    from js10_env.evaluation import load_records
+
+    out = Path(out)
+    records = load_records(out / "results.json")
+    thesis = load_records(out / "thesis_setting.json") if (out / "thesis_setting.json").is_file() else []
+    figures = sorted(out.glob("fig*.png")) + sorted(out.glob("primary_metrics.png"))
+    write_markdown(out, records, thesis, figures, command, readme)
 
 
 def add_bench_arguments(p: argparse.ArgumentParser) -> None:
@@ -618,6 +692,7 @@ def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--only", nargs="+", default=None, metavar="NAME", help=only_help)
     p.add_argument("--policies-dir", type=Path, default=None, help="score the policies of this folder (<folder>/<stem>.zip) instead of the shipped ones")
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.add_argument("--rewrite", action="store_true", help="rewrite the Markdown (and --readme) from --out's saved records; runs nothing")
     p.set_defaults(handler=bench_main)
 
 
@@ -626,6 +701,13 @@ def bench_main(args: argparse.Namespace) -> int:
     command = "js10 bench" + (f" --episodes {args.episodes}" if args.episodes != 10 else "") + (f" --seed {args.seed}" if args.seed != DEFAULT_SEED else "")
     if args.only:
         command += " --only " + " ".join(args.only)
+    if args.rewrite:
+        try:
+            rewrite_markdown(args.out, command, args.readme)
+        except (Js10Error, FileNotFoundError) as exc:
+            print(f"js10 bench: error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     try:
         run_bench(
             episodes=args.episodes,

@@ -318,8 +318,8 @@ def test_bench_one_variant(tmp_path: Path) -> None:
     assert len(randomized["plants"]) == 1 and randomized["plants"][0]["payload_mass"] <= 0.5
     md = (out / "results.md").read_text()
     summary = (out / "summary.md").read_text()
-    assert f"`baseline:{VARIANT}`" in md and "split `ood`" in md and "@ heavy_payload" in summary
-    assert "no learned -v1 policy shipped" in summary
+    assert f"`baseline:{VARIANT}`" in md and "split `ood`" in md and "@ heavy_payload" in md
+    assert "no learned -v1 policy shipped" in md and "| JS10/SingularApproach-v1 | no learned -v1 policy |" in summary
     assert summary.strip() in readme.read_text() and readme.read_text().startswith("top\n") and readme.read_text().endswith("bottom\n")
     trace = np.load(out / "traces" / f"{VARIANT}.npz")
     assert trace["q"].shape[1] == 6 and trace["time"].shape[0] == trace["q"].shape[0]
@@ -424,6 +424,12 @@ def test_split_rows_and_the_ood_verdict_tolerances() -> None:
     assert rows["ood `exact`"].endswith("| no worse |")
     assert rows["ood `heavy_payload`"].endswith("**worse** |")
     assert rows["ood `noisy_ft`"].endswith("**worse** |") and "ended early: 0.33 vs 0 NO" in rows["ood `noisy_ft`"]
+    # the README's one-table form: a column per split row, the same verdicts
+    from js10_env.bench import split_matrix_markdown
+
+    matrix = next(line for line in split_matrix_markdown(records).splitlines() if line.startswith("| JS10/FreeMotion-v1"))
+    cells = [c.strip() for c in matrix.strip("|").split("|")]
+    assert cells[:7] == ["JS10/FreeMotion-v1", "**beats it**", "—", "no worse", "—", "**worse**", "**worse**"]
 
 
 
