@@ -467,31 +467,23 @@ def split_matrix_markdown(records: Sequence[EvalResult]) -> str:
 def split_verdict_markdown(records: Sequence[EvalResult]) -> str:
     """Per v1 task and split (and OOD plant): does the learned v1 policy (pooled over its seeds)
     beat the best thesis variant (nominal, randomized: the v0 criteria) or stay no worse than it
-    (ood)? Computed from the records; a task without a learned v1 policy says so."""
-    from js10_env.randomization import SPLITS
+    (ood)? The rows of :func:`split_verdicts`; a task without a learned v1 policy says so."""
     from js10_env.registration import V1_IDS
 
+    verdicts = split_verdicts(records)
     lines: list[str] = []
     for env_id in V1_IDS:
-        base_spec, criteria = BEAT_CRITERIA[_v0_id(env_id)]
-        rows = [r for r in records if r.env_id == env_id]
-        if not rows:
+        if not any(r.env_id == env_id for r in records):
             continue
-        learned_any = [r for r in rows if not r.policy.startswith("baseline:")]
-        if not learned_any:
+        if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
             lines.append(f"| {env_id} | all | no learned -v1 policy shipped | **not shown** |")
             continue
-        for split in SPLITS:
-            for plant in dict.fromkeys(r.plant for r in rows if r.split == split):
-                group = [r for r in rows if r.split == split and r.plant == plant]
-                base = next((r for r in group if r.policy == base_spec), None)
-                learned = [r for r in group if not r.policy.startswith("baseline:")]
-                candidates = [r for r in learned if r.policy.endswith("seeds pooled)")] or learned
-                for r in candidates if base is not None else []:
-                    cells, ok = _row_cells(r, base, criteria, split == "ood")
-                    verdict = ("no worse" if ok else "**worse**") if split == "ood" else ("**beats it**" if ok else "**does not beat it**")
-                    where = f"{split}" + (f" `{plant}`" if plant else "")
-                    lines.append(f"| {env_id} | {where} | `{r.policy}` vs `{base_spec}`: {'; '.join(cells)} | {verdict} |")
+        for e, split, plant, text, ok in verdicts:
+            if e != env_id:
+                continue
+            verdict = ("no worse" if ok else "**worse**") if split == "ood" else ("**beats it**" if ok else "**does not beat it**")
+            where = f"{split}" + (f" `{plant}`" if plant else "")
+            lines.append(f"| {env_id} | {where} | {text} | {verdict} |")
     if not lines:
         return ""
     head = "| task | split | learned vs best thesis variant (learned vs baseline mean) | verdict |\n|---|---|---|---|\n"
