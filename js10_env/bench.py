@@ -315,21 +315,7 @@ def verdict_markdown(records: Sequence[EvalResult]) -> str:
         if base is None or not candidates:
             continue
         for r in candidates:
-            cells, ok = [], True
-            for metric, rule in criteria:
-                lm, bm = r.metrics.get(metric), base.metrics.get(metric)
-                if not lm or not bm or any(math.isnan(float(lm.get(k, math.nan))) for k in ("mean", "ci95_low", "ci95_high")):
-                    cells.append(f"{metric}: n/a")
-                    ok = False
-                    continue
-                defined = int(lm.get("n", r.episodes))
-                if defined < r.episodes:  # e.g. no contact in some episodes: the criterion is not met
-                    cells.append(f"{metric}: defined in {defined} of {r.episodes} episodes NO")
-                    ok = False
-                    continue
-                met = _criterion_met(rule, lm, bm)
-                ok &= met
-                cells.append(f"{metric} ({rule.replace('_', ' ')}): {lm['mean']:.4g} vs {bm['mean']:.4g} {'yes' if met else 'NO'}")
+            cells, ok = _row_cells(r, base, criteria, ood=False)
             outcome = f"**{'beats it' if ok else 'does not beat it'}**"
             if extra:  # a scripted variant beyond the thesis: information, not the verdict
                 outcome = f"(not a thesis variant) {'better' if ok else 'not better'}"
@@ -395,8 +381,9 @@ def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, st
             cells.append(f"{metric}: n/a")
             ok = False
             continue
-        if int(lm.get("n", r.episodes)) < r.episodes:
-            cells.append(f"{metric}: defined in {int(lm.get('n', 0))} of {r.episodes} episodes NO")
+        defined = int(lm.get("n", r.episodes))
+        if defined < r.episodes:  # e.g. no contact in some episodes: the criterion is not met
+            cells.append(f"{metric}: defined in {defined} of {r.episodes} episodes NO")
             ok = False
             continue
         met = _no_worse(metric, rule, lm, bm) if ood else _criterion_met(rule, lm, bm)
