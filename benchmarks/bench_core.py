@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import os
-import platform
 import shlex
 import sys
 import time
 
 import numpy as np
+from machine_info import machine  # benchmarks/ (the script's folder is on sys.path)
 
 from js10_env.arm import ArmSpec, PlantEffects
 from js10_env.control.osc import MotionTarget, OperationalSpaceController, OSCConfig
@@ -23,17 +22,6 @@ from js10_env.model import AnalyticModel
 from js10_env.plant import Plant
 
 Q0 = np.radians([0.0, -60.0, 130.0, 0.0, -45.0, 0.0])
-
-
-def machine() -> str:
-    """CPU model (from /proc/cpuinfo where there is one) and the number of logical cores."""
-    model = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            model = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return f"{model}, {os.cpu_count()} logical cores"
 
 
 def markdown_table(raw: float, rows: list[tuple]) -> str:

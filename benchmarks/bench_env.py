@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import shlex
 import statistics
 import sys
@@ -29,6 +27,7 @@ import time
 import gymnasium as gym
 import mujoco
 import numpy as np
+from machine_info import machine  # benchmarks/ (the script's folder is on sys.path)
 
 import js10_env
 
@@ -101,17 +100,6 @@ def _interleaved(env_id: str, rounds: int, env_steps: int = 60, raw_steps: int =
         costs.append(per_env_step / ((time.perf_counter() - t) / raw_steps))
     env.close()
     return statistics.median(costs)
-
-
-def machine() -> str:
-    """CPU model (from /proc/cpuinfo where there is one) and the number of logical cores."""
-    model = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            model = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return f"{model}, {os.cpu_count()} logical cores"
 
 
 def markdown_table(rows: list[tuple], env_kwargs: dict) -> str:
