@@ -37,6 +37,7 @@ import gymnasium as gym
 import numpy as np
 import pinocchio as pin
 
+from js10_env import _libm
 from js10_env.config import EnvConfig
 from js10_env.control.osc import ForceTarget
 from js10_env.errors import ConfigError, InputError
@@ -260,7 +261,7 @@ class ActionCodec:
         if self.variable:
             lo, hi = self.log_k
             kp = self.nominal_kp.copy()
-            kp[axes] = np.exp(lo + (a[k : 2 * k] + 1.0) * 0.5 * (hi - lo))
+            kp[axes] = _libm.exp(lo + (a[k : 2 * k] + 1.0) * 0.5 * (hi - lo))
             zlo, zhi = self.zeta_range
             zeta = zlo + (a[2 * k] + 1.0) * 0.5 * (zhi - zlo)
             # within the bounds by construction (a is finite and clipped to [-1, 1])

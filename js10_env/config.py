@@ -171,6 +171,13 @@ class EnvConfig:
     """Multipliers of reward terms by name (``{"impact": 2.5}``), applied to the terms in
     ``info`` too (the reward stays their sum); names from the task's ``reward_term_names``,
     ``termination`` and ``instability``."""
+    observation_extras: tuple[str, ...] = ()
+    """Opt-in observation terms appended after the 53, in this order, from
+    :data:`~js10_env.observation.OBSERVATION_EXTRAS`: ``position_error_mm``,
+    ``position_error_integral``, ``force_error_integral`` (Polishing only), ``previous_action``.
+    Each is computed from what the robot measures; () (the default) leaves the observation as it is."""
+    error_integral_timeconst: float = 0.5
+    """Time constant (s, 0.02..60) of the leaky integrals of ``observation_extras``."""
     thesis_literal: bool = False
     """Run the thesis exactly as printed: every law of :data:`THESIS_LITERAL_ENV` and
     :data:`THESIS_LITERAL_OSC` at once (eq. 3.40 plain inverse, the literal torque without
@@ -222,6 +229,7 @@ class EnvConfig:
         if self.plant_effects is not None and not isinstance(self.plant_effects, PlantEffects):
             raise ConfigError(f"plant_effects must be a PlantEffects or None, got {type(self.plant_effects).__name__}")
         self._check_plant()
+        self._check_observation_extras()
         if self.residual_base is not None and not isinstance(self.residual_base, dict):
             raise ConfigError(f"residual_base must be a dict of action_for's arguments or None, got {self.residual_base!r}")
         if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
@@ -243,6 +251,22 @@ class EnvConfig:
             if getattr(osc, name) not in (getattr(osc_defaults, name), value):
                 raise ConfigError(f"thesis_literal=True sets osc {name}={value!r}; got {name}={getattr(osc, name)!r} as well")
         object.__setattr__(self, "osc", replace(osc, **THESIS_LITERAL_OSC))  # type: ignore[arg-type]
+
+    def _check_observation_extras(self) -> None:
+        from js10_env.observation import OBSERVATION_EXTRAS
+
+        extras = self.observation_extras
+        if isinstance(extras, str) or not isinstance(extras, (tuple, list)):
+            raise ConfigError(f"observation_extras must be a tuple of names from {list(OBSERVATION_EXTRAS)}, got {extras!r}")
+        for name in extras:
+            if name not in OBSERVATION_EXTRAS:
+                raise ConfigError(f"observation_extras: unknown term {name!r}; known: {list(OBSERVATION_EXTRAS)}")
+        if len(set(extras)) != len(extras):
+            raise ConfigError(f"observation_extras names a term twice: {list(extras)}")
+        if "force_error_integral" in extras and self.task != "Polishing":
+            raise ConfigError(f"observation_extras: force_error_integral is for Polishing only, got task={self.task!r}")
+        object.__setattr__(self, "observation_extras", tuple(extras))
+        _number("error_integral_timeconst", self.error_integral_timeconst, low=0.02, high=60.0)
 
     def _check_null_space(self) -> None:
         """The null-space action options and the circling setting."""

@@ -81,7 +81,6 @@ class JS10Env(gym.Env):
         self.nominal_kp = np.broadcast_to(np.asarray(self.base_osc.kp, dtype=float), (6,)).copy()
         self.actions = ActionCodec(cfg, self.task, self.nominal_kp, self.controller)
         self.action_space = self.actions.space
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_SIZE,), dtype=np.float64)
         self.max_steps = int(round(self.task.duration / self.dt))
         self.references = ReferenceTable(self.task, cfg.frame_skip, self.physics_dt, self.max_steps)
         self.obstacle_potential = self._obstacle_potential()
@@ -94,7 +93,13 @@ class JS10Env(gym.Env):
             self._apply_plant(self.plant_parameters)
         self.physics_loop = self.physics.kind
         """The physics loop in use (``compiled`` or ``per_step``); see ``EnvConfig.physics_loop``."""
-        self.observer = ObservationBuilder(self.task, self.controller, self.is_polishing)
+        self.observer = ObservationBuilder(
+            self.task, self.controller, self.is_polishing, cfg.observation_extras,
+            dt=self.dt, timeconst=cfg.error_integral_timeconst, action_size=self.action_space.shape[0],
+        )  # fmt: skip
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.observer.size,), dtype=np.float64)
+        self.observation_layout = self.observer.layout
+        """Name -> (start, stop) of every observation entry (:data:`OBS_LAYOUT` and the extras)."""
         self.renderer = SceneRenderer(self.plant, self.task, cfg.render_mode, cfg.width, cfg.height)
         m = self.plant.model
         self._mocap_workpiece = m.body("workpiece").mocapid[0] if self.is_polishing else -1
@@ -151,6 +156,7 @@ class JS10Env(gym.Env):
         if self.tracer is not None:
             self.tracer.clear()
             self._trace_policy_step()
+        self.observer.reset()
         obs = self._observation()
         self._last_obs = obs
         return obs, {"task": task.name, "plant": self.plant_parameters.as_dict()}
@@ -170,7 +176,8 @@ class JS10Env(gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.physics.state is None:
             raise RuntimeError("call reset() before step()")
-        self.actions.decode(self.actions.prepare(action), self.command)
+        prepared = self.actions.prepare(action)
+        self.actions.decode(prepared, self.command)
         task = self.task
         batch, terminated = self.physics.run(self.command, self.np_random)
         self.terminated_reason = self.physics.terminated_reason
@@ -183,7 +190,7 @@ class JS10Env(gym.Env):
         self.physics.read_ft(self.np_random)
         if self.tracer is not None:
             self._trace_policy_step()
-        obs, terms, terminated, unstable = self._outcome(terminated, means)
+        obs, terms, terminated, unstable = self._outcome(terminated, means, prepared)
         reward = float(sum(terms.values()))
         truncated = not terminated and self.steps >= self.max_steps
         info: dict[str, Any] = {f"reward_{k}": v for k, v in terms.items()}
@@ -209,12 +216,12 @@ class JS10Env(gym.Env):
         self.step_force_peak = float(batch.normal_force.max())
         return float(batch.position_error.sum()) / n, float(batch.orientation_error.sum()) / n, float(batch.effort.sum()) / n
 
-    def _outcome(self, terminated: bool, means: tuple[float, float, float]) -> tuple[np.ndarray, dict[str, float], bool, bool]:
+    def _outcome(self, terminated: bool, means: tuple[float, float, float], action: np.ndarray) -> tuple[np.ndarray, dict[str, float], bool, bool]:
         """(observation, weighted reward terms, terminated, unstable) after a policy step: an
         unstable simulation keeps the last finite observation and pays the instability term."""
         unstable = self.terminated_reason == "unstable_simulation"
         if not unstable:
-            obs = self._observation()
+            obs = self._observation(action)
             if not np.isfinite(obs).all():
                 self.terminated_reason, terminated, unstable = "unstable_simulation", True, True
         if unstable:
@@ -236,10 +243,14 @@ class JS10Env(gym.Env):
         """The thesis controller as an action: :meth:`ActionCodec.action_for <js10_env.actions.ActionCodec.action_for>`."""
         return self.actions.action_for(kp, damping_ratio, kd_approach, kd_contact, approach_threshold)
 
-    def _observation(self) -> np.ndarray:
+    def _observation(self, action: np.ndarray | None = None) -> np.ndarray:
+        """The observation now; after a step (``action``: the step's, prepared) the extras'
+        memory advances first."""
         physics = self.physics
         references = self.references.observed(physics.physics_step_count, physics.time)
         force_setpoint = self.task.force_setpoint + self.command.force_offset if self.is_polishing else 0.0  # type: ignore[attr-defined]
+        if action is not None:
+            self.observer.advance(physics.state, references[0], physics.ft_reading, force_setpoint, action)
         return self.observer.build(physics.state, references, physics.ft_reading, force_setpoint, self.task.task_distance(self), physics.time)
 
     def _trace_policy_step(self) -> None:

@@ -1,8 +1,15 @@
-"""The observation vector (53 values) and its layout.
+"""The observation vector (53 values, plus the opt-in extras) and its layout.
 
 Every entry is something a real robot measures or knows (joint state, tool pose and twist by
 forward kinematics, the wrist F/T reading, the task's reference and set-point, the episode's
 phase); nothing about the plant's unmodelled effects. Scales are in docs/environments.md.
+
+``EnvConfig.observation_extras`` appends short-memory terms, in the order given, after the 53
+(:data:`OBSERVATION_EXTRAS`): the tool's position error at millimetre resolution, a leaky
+integral of it, a leaky integral of Polishing's force error and the previous action. They are
+computed from the same measurements, so a policy that sees them can infer what the plant does
+(a steady error is friction or payload the model lacks) instead of memorising one plant's offset.
+Without extras the observation is exactly the 53 values, to the bit.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ import numpy as np
 from js10_env.control.osc import MotionTarget, orientation_error_axis_angle
 
 OBS_SIZE = 53
+"""The size of the observation without extras."""
 NEAR_GAP_SCALE = 0.01
 """Polishing's observation 48 is tanh(gap / NEAR_GAP_SCALE): 0 at contact, 0.29 at 3 mm, 1 beyond 3 cm."""
 
@@ -36,16 +44,90 @@ OBS_LAYOUT: dict[str, tuple[int, int]] = {
     "episode_phase": (52, 53),
 }
 
+OBSERVATION_EXTRAS: dict[str, str] = {
+    "position_error_mm": "tool position error x, y, z (measured minus reference) in mm, clipped to +-10 (3 values)",
+    "position_error_integral": (
+        "leaky integral of the tool position error over the policy steps, I_k = exp(-dt/tau) I_(k-1) + dt e_k, "
+        "tau = error_integral_timeconst, in mm s, clipped to +-10 (3 values; 0 at reset)"
+    ),
+    "force_error_integral": (
+        "Polishing only: leaky integral (as above) of the force error, F/T z reading minus the commanded force "
+        "set-point, in N s, clipped to +-10 (1 value; 0 at reset)"
+    ),
+    "previous_action": (
+        "the action applied at the previous step, in the action box (with a residual base: base plus scaled residual, clipped) (action size values; 0 at reset)"
+    ),
+}
+"""The opt-in observation terms of ``EnvConfig.observation_extras``: name -> what it holds."""
+EXTRA_CLIP = 10.0
+"""Every extra but ``previous_action`` is clipped to +-EXTRA_CLIP (mm, mm s or N s)."""
+
+
+def extra_size(name: str, action_size: int) -> int:
+    """How many values the extra term ``name`` adds."""
+    return {"position_error_mm": 3, "position_error_integral": 3, "force_error_integral": 1}.get(name, action_size)
+
+
+def observation_layout(extras: tuple[str, ...] = (), action_size: int = 0) -> dict[str, tuple[int, int]]:
+    """:data:`OBS_LAYOUT` followed by the ``extras`` (each under its own name, in the given order)."""
+    layout = dict(OBS_LAYOUT)
+    start = OBS_SIZE
+    for name in extras:
+        stop = start + extra_size(name, action_size)
+        layout[name] = (start, stop)
+        start = stop
+    return layout
+
 
 class ObservationBuilder:
     """Builds :data:`OBS_LAYOUT`'s vector for ``task`` under ``controller`` (whose
     orientation-error convention the orientation entry uses)."""
 
-    def __init__(self, task: Any, controller: Any, polishing: bool) -> None:
+    def __init__(
+        self, task: Any, controller: Any, polishing: bool, extras: tuple[str, ...] = (), *, dt: float = 0.02, timeconst: float = 0.5, action_size: int = 0
+    ) -> None:
         self.task = task
         self.controller = controller
         self.polishing = polishing
         self.six_axes = len(task.task_axes) == 6
+        self.extras = tuple(extras)
+        self.layout = observation_layout(self.extras, action_size)
+        """Name -> (start, stop) of every entry, the extras included."""
+        self.size = max(stop for _, stop in self.layout.values())
+        self.decay = math.exp(-dt / timeconst)
+        self.dt = dt
+        self.error_integral = np.zeros(3)
+        self.force_integral = 0.0
+        self.previous_action = np.zeros(action_size)
+
+    def reset(self) -> None:
+        """Zero the extras' memory (the integrals and the previous action) for a new episode."""
+        self.error_integral[:] = 0.0
+        self.force_integral = 0.0
+        self.previous_action[:] = 0.0
+
+    def advance(self, state: Any, reference: np.ndarray, ft: np.ndarray, force_setpoint: float, action: np.ndarray) -> None:
+        """One policy step of the extras' memory, from the step's end: the integrals take the error
+        now, the previous action becomes ``action`` (the step's applied action, in the box)."""
+        if not self.extras:
+            return
+        self.error_integral *= self.decay
+        self.error_integral += self.dt * (state.position - reference)
+        self.force_integral = self.decay * self.force_integral + self.dt * (float(ft[2]) - force_setpoint) if self.polishing else 0.0
+        self.previous_action[:] = action
+
+    def _extras(self, err: np.ndarray) -> list[np.ndarray]:
+        parts: list[np.ndarray] = []
+        for name in self.extras:
+            if name == "position_error_mm":
+                parts.append(np.clip(1e3 * err, -EXTRA_CLIP, EXTRA_CLIP))
+            elif name == "position_error_integral":
+                parts.append(np.clip(1e3 * self.error_integral, -EXTRA_CLIP, EXTRA_CLIP))
+            elif name == "force_error_integral":
+                parts.append(np.array([min(max(self.force_integral, -EXTRA_CLIP), EXTRA_CLIP)]))
+            else:
+                parts.append(self.previous_action.copy())
+        return parts
 
     def build(self, state: Any, references: np.ndarray, ft: np.ndarray, force_setpoint: float, distance: float, time: float) -> np.ndarray:
         """The observation at ``state`` with the reference now and ahead (``references``, 3 x 3),
@@ -81,5 +163,6 @@ class ObservationBuilder:
                 ft[:3] / 10.0,
                 ft[3:],
                 [dist_feature, math.cos(state.q[2]), math.sin(state.q[4]), fset, time / task.duration],
+                *(self._extras(err) if self.extras else []),
             ]
         )

@@ -65,16 +65,17 @@ def identity(env: Any, env_id: str, env_kwargs: dict[str, Any] | None = None) ->
     ``gym.make(env_id, **env_kwargs)``): env id and kwargs, observation and action layouts and
     shapes, the js10_env version."""
     import js10_env
-    from js10_env.observation import OBS_LAYOUT, OBS_SIZE
+    from js10_env.observation import OBS_LAYOUT
 
     u = getattr(env, "unwrapped", env)
     actions = getattr(u, "actions", None)
     layout = getattr(actions, "layout", None)
+    obs_layout = getattr(u, "observation_layout", OBS_LAYOUT)
     return {
         "env_id": env_id,
         "env_kwargs": _plain(env_kwargs or {}),
-        "observation_size": OBS_SIZE,
-        "observation_layout": {k: list(v) for k, v in OBS_LAYOUT.items()},
+        "observation_size": max(stop for _, stop in obs_layout.values()),
+        "observation_layout": {k: list(v) for k, v in obs_layout.items()},
         "observation_shape": list(env.observation_space.shape),
         "action_layout": {k: list(v) for k, v in layout.items()} if isinstance(layout, dict) else None,
         "action_shape": list(env.action_space.shape),
@@ -141,7 +142,7 @@ def check_policy_file(path: str | Path, env_id: str | None, env_kwargs: dict[str
     obs_shape, act_shape = _space_shape(data.get("observation_space")), _space_shape(data.get("action_space"))
     if recorded_env is not None:
         kwargs = env_kwargs if env_kwargs is not None else _recorded_env_kwargs(path, ident)
-        _check_spaces(name, recorded_env, kwargs, obs_shape, act_shape, ident.get("action_layout"))
+        _check_spaces(name, recorded_env, kwargs, obs_shape, act_shape, ident.get("action_layout"), ident.get("observation_layout"))
     steps = data.get("num_timesteps")
     return PolicyFileInfo(path, recorded_env, obs_shape, act_shape, int(steps) if isinstance(steps, int) else None, ident, sources)
 
@@ -196,13 +197,18 @@ def _run_config(path: Path) -> dict[str, Any]:
 
 
 def _check_layouts(name: str, ident: dict[str, Any]) -> None:
-    from js10_env.observation import OBS_LAYOUT, OBS_SIZE
+    """The recorded observation layout's first 53 entries against this version's
+    :data:`OBS_LAYOUT`; what follows must be known extras (the env built from the recorded
+    kwargs then checks their places, :func:`_check_spaces`)."""
+    from js10_env.observation import OBS_LAYOUT, OBS_SIZE, OBSERVATION_EXTRAS
 
     layout = ident.get("observation_layout")
-    if layout is not None:
+    if isinstance(layout, dict):
         ours = {k: list(v) for k, v in OBS_LAYOUT.items()}
-        if layout != ours or ident.get("observation_size", OBS_SIZE) != OBS_SIZE:
-            changed = sorted(k for k in set(layout) | set(ours) if layout.get(k) != ours.get(k))
+        base = {k: v for k, v in layout.items() if k not in OBSERVATION_EXTRAS}
+        size = max((v[1] for v in layout.values() if isinstance(v, list) and len(v) == 2), default=OBS_SIZE)
+        if base != ours or ident.get("observation_size", OBS_SIZE) != size:
+            changed = sorted(k for k in set(base) | set(ours) if base.get(k) != ours.get(k))
             raise PolicyFileError(
                 f"policy file {name!r} was trained with another observation layout (js10_env {ident.get('js10_env', '?')}; "
                 f"entries that differ: {changed}): it cannot run on this version's observations"
@@ -226,7 +232,13 @@ def _space_shape(space: Any) -> tuple[int, ...] | None:
 
 
 def _check_spaces(
-    name: str, env_id: str, env_kwargs: dict[str, Any], obs_shape: tuple[int, ...] | None, act_shape: tuple[int, ...] | None, action_layout: Any
+    name: str,
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    obs_shape: tuple[int, ...] | None,
+    act_shape: tuple[int, ...] | None,
+    action_layout: Any,
+    recorded_obs_layout: Any = None,
 ) -> None:
     import gymnasium as gym
 
@@ -241,8 +253,13 @@ def _check_spaces(
     try:
         want_obs, want_act = tuple(env.observation_space.shape), tuple(env.action_space.shape)
         layout = getattr(getattr(env.unwrapped, "actions", None), "layout", None)
+        obs_layout = getattr(env.unwrapped, "observation_layout", None)
     finally:
         env.close()
+    if isinstance(recorded_obs_layout, dict) and isinstance(obs_layout, dict) and recorded_obs_layout != {k: list(v) for k, v in obs_layout.items()}:
+        raise PolicyFileError(
+            f"policy file {name!r} was trained with the observation layout {recorded_obs_layout}, but {env_id} with its kwargs gives {obs_layout}"
+        )
     if isinstance(action_layout, dict) and isinstance(layout, dict) and action_layout != {k: list(v) for k, v in layout.items()}:
         raise PolicyFileError(f"policy file {name!r} was trained with the action layout {action_layout}, but {env_id} has {layout}")
     if obs_shape is not None and obs_shape != want_obs:

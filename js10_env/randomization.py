@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from js10_env import _libm
 from js10_env.arm import PlantEffects
 from js10_env.errors import ConfigError
 
@@ -44,7 +45,7 @@ NOMINAL_SURFACE_FRICTION = 0.3
 
 def _log_uniform(rng: np.random.Generator, bounds: tuple[float, float], n: int) -> np.ndarray:
     lo, hi = bounds
-    return np.exp(rng.uniform(math.log(lo), math.log(hi), n))
+    return _libm.exp(rng.uniform(math.log(lo), math.log(hi), n))
 
 
 def _floats(values: np.ndarray) -> tuple[float, ...]:

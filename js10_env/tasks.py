@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from js10_env import _libm
 from js10_env.arm import FLANGE_SITE, TOOL_TIP_SITE
 from js10_env.control.osc import SphereObstacle
 from js10_env.errors import ConfigError
@@ -71,7 +72,7 @@ class Circle:
         s, ds, dds = _smooth_phase_batch(np.asarray(t, dtype=float) - self.t0, self.ramp)
         w = 2 * math.pi / self.period
         a = self.start_angle + w * s
-        c, sn = np.cos(a), np.sin(a)
+        c, sn = _libm.cos(a), _libm.sin(a)
         r = self.radius
         m = len(s)
         pos = np.empty((m, 3))
@@ -319,7 +320,7 @@ class SingularApproachTask(Task):
             self.settle_time = float(batch.time[0])
         self.peak_torque = max(self.peak_torque, float(batch.peak_torque.max()))
         # torque demand above 90 % of the limit, in tenths, log-compressed (graded at any overload)
-        self.step_overload = float(np.log1p(np.maximum(batch.torque_demand - 0.9, 0.0) / 0.1).mean())
+        self.step_overload = float(_libm.log1p(np.maximum(batch.torque_demand - 0.9, 0.0) / 0.1).mean())
         speed = batch.speed[settled]
         self.after_settle_sq_speed += float(speed.dot(speed))
         self.after_settle_n += int(settled.sum())

@@ -31,6 +31,7 @@ from js10_env.config import EnvConfig
 from js10_env.control.osc import ForceTarget, MotionTarget, OSCConfig
 from js10_env.env import JS10Env
 from js10_env.errors import ConfigError, InputError
+from js10_env.observation import OBSERVATION_EXTRAS
 from js10_env.randomization import OOD_PLANTS
 
 settings.register_profile("js10-inputs", derandomize=True, database=None, deadline=None, print_blob=True, suppress_health_check=[HealthCheck.too_slow])
@@ -147,6 +148,7 @@ ENV_NUMERIC: dict[str, Num | Int | Range] = {
     "approach_threshold": Num(0.0, open_lo=True, good=(0.005, 0.2)),  # within approach_threshold_range (default 0.005..0.2)
     "residual_scale": Num(0.0, 2.0),
     "task_dof": Int(3, 6),  # 3, or 6 for FreeMotion; 4 and 5 are refused too
+    "error_integral_timeconst": Num(0.02, 60.0),
 }
 ENV_BOOLS = (
     "thesis_setting", "exact_plant", "plant_randomization", "obstacle_avoidance", "terminate_on_collision", "record_trace", "null_space_actions",
@@ -157,7 +159,7 @@ ENV_NAMES |= {"model_dynamics": ("auto", "compiled", "pinocchio"), "render_mode"
 ENV_LAWS = {"approach_damping_axes": ("normal", "all"), "approach_damping_profile": ("linear", "quadratic"), "obstacle_points": ("segments", "thesis")}
 """The env's printed-law choices (docs/fidelity.md)."""
 ENV_NAMES |= ENV_LAWS
-ENV_OTHER = {"plant_effects", "plant_ranges", "plant", "osc", "circling_setting", "residual_base", "reward_weights"}
+ENV_OTHER = {"plant_effects", "plant_ranges", "plant", "osc", "circling_setting", "residual_base", "reward_weights", "observation_extras"}
 """Options that are no plain number, bool or name (objects, dicts): tested by hand below."""
 
 OSC_NUMBERS = {
@@ -291,6 +293,8 @@ def test_good_options_run_an_episode(data: st.DataObject) -> None:
         options.pop("residual_scale", None), options.pop("residual_base", None)
     if "obstacle_influence" in options and "obstacle_influence_factor" in options:
         options["obstacle_influence"] = min(options["obstacle_influence"], 2.0 / options["obstacle_influence_factor"])
+    extras = [n for n in OBSERVATION_EXTRAS if task == "Polishing" or n != "force_error_integral"]
+    options["observation_extras"] = tuple(data.draw(st.lists(st.sampled_from(extras), max_size=4, unique=True), label="observation_extras"))
     if data.draw(st.booleans(), label="thesis_literal"):
         options["thesis_literal"] = True  # sets the printed laws itself
     else:

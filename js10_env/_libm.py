@@ -1,0 +1,41 @@
+"""Transcendental functions of arrays through the C library, element by element.
+
+NumPy dispatches ``np.exp``, ``np.sin``, ``np.cos``, ``np.log1p`` and their kin on arrays to
+CPU-specific SIMD code (on Linux with AVX512_SKX, Intel's SVML), which can differ from the C
+library in the last bit. The episode path uses these helpers instead, so that the same seed gives
+the same episode to the bit on every x86-64 CPU, not only on one CPU model (the compiled kernels
+and MuJoCo call the C library already). On a CPU without that dispatch the values equal NumPy's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+
+def elementwise(function: Callable[[float], float], x: np.ndarray) -> np.ndarray:
+    """``function`` (a :mod:`math` function) of every element of ``x``, as a float64 array of ``x``'s shape."""
+    a = np.asarray(x, dtype=np.float64)
+    return np.fromiter((function(v) for v in a.ravel().tolist()), dtype=np.float64, count=a.size).reshape(a.shape)
+
+
+def exp(x: np.ndarray) -> np.ndarray:
+    """e**x element by element (C library)."""
+    return elementwise(math.exp, x)
+
+
+def cos(x: np.ndarray) -> np.ndarray:
+    """cos x element by element (C library)."""
+    return elementwise(math.cos, x)
+
+
+def sin(x: np.ndarray) -> np.ndarray:
+    """sin x element by element (C library)."""
+    return elementwise(math.sin, x)
+
+
+def log1p(x: np.ndarray) -> np.ndarray:
+    """log(1 + x) element by element (C library)."""
+    return elementwise(math.log1p, x)
