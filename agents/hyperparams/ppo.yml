@@ -102,8 +102,18 @@ JS10/Polishing-v0: &ppo-polishing
 # -v1 (a new plant per episode, js10_env/randomization.py): the v0 settings, first as they are, so
 # that what the randomization changes is measured on its own. The policy sees what a real robot
 # measures (joint state, F/T, the reference), never the sampled plant.
+# Since 2026-12-18: with the observation extras (the position error in mm, its leaky integral, tau 0.5 s,
+# and the previous action; js10_env/observation.py), so that the policy can tell the plant's friction from its
+# consequences: trained on the v0 settings without them, the policies kept a memorised friction offset (0.61 mm
+# RMSE on the exact plant, against 0.0097 mm for the thesis controller). 200k steps (the pilot, seed 0, had
+# reached 0.052 mm nominal and 0.153 mm exact by then; ~10 min per seed with --vec native beside another run).
 JS10/FreeMotion-v1:
   <<: *ppo-defaults
+  n_timesteps: 200000
+  env_kwargs:
+    residual_base: {kp: 2500.0}
+    residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]
+    observation_extras: [position_error_mm, position_error_integral, previous_action]
 
 JS10/SingularApproach-v1:
   <<: *ppo-singular
@@ -124,11 +134,13 @@ JS10/ObstacleCircling-v1:
   # and the joint-limit potential at 400 (84 mm clearance at 0.72 mm RMSE on the training-eval seeds
   # 500_000.., against 75 mm and 0.69 mm for obstacle-on-thesis-psps); the log k_o action then spans
   # 1.3e-2..1.3e-1. Before: k_o 1e-2, gain 200.
+  # Since 2026-12-18: with the observation extras of FreeMotion-v1 (there: why); the previous action has 17 values here.
   env_kwargs:
     obstacle_gain: 4.0e-2
     joint_limit_gain: 400.0
     residual_base: {kp: 2500.0}
     residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25, 0.5, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0]
+    observation_extras: [position_error_mm, position_error_integral, previous_action]
 
 JS10/Polishing-v1:
   <<: *ppo-polishing
