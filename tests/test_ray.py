@@ -146,8 +146,8 @@ def test_bench_address_needs_ray(tmp_path: Path) -> None:
 
 
 def test_rllib_example_trains_a_few_iterations(local_ray: Any) -> None:
-    pytest.importorskip("tree", reason="RLlib needs the rllib extra: pip install -e '.[rllib]' (it pins gymnasium)")
-    pytest.importorskip("lz4", reason="RLlib needs the rllib extra: pip install -e '.[rllib]' (it pins gymnasium)")
+    pytest.importorskip("tree", reason="RLlib needs the rllib extra (it pins gymnasium): scripts/test.sh runs this test in .venv-rllib")
+    pytest.importorskip("lz4", reason="RLlib needs the rllib extra (it pins gymnasium): scripts/test.sh runs this test in .venv-rllib")
     spec = importlib.util.spec_from_file_location("rllib_ppo", ROOT / "examples" / "rllib_ppo.py")
     assert spec is not None and spec.loader is not None
     example = importlib.util.module_from_spec(spec)
