@@ -37,6 +37,11 @@ the evaluations (``evaluations.npz``, ``eval_curve.csv``, the best mean reward t
 ``best_model.zip``) go on from the run's own, those after the checkpoint dropped; TensorBoard
 events go on in ``tb/`` and the resumed segment's CSV log is ``tb/progress_from_<N>_steps.csv``.
 A checkpoint outside any run folder starts a new one, whose config.yml records ``resumed_from``.
+
+Warm start (``--init-from MODEL.zip``): a new run, with the YAML's hyperparameters, whose model
+starts from the weights (and optimizer state) of a saved model of the same algorithm, network and
+observation and action shapes, trained on any env id: a ``-v0`` policy, say, fine-tuned on the
+``-v1`` plants. config.yml records ``initialized_from``; the equivalent command has the flag.
 The checkpoint is checked first (:func:`js10_env.policy_files.check_policy_file`: intact, an SB3
 model, trained on ``--env``).
 
@@ -717,6 +722,40 @@ def _zip_algo(path: Path) -> str | None:
     return None
 
 
+def check_init_from(path: str | Path, algo: str) -> Path:
+    """The model ``--init-from`` names, checked: an intact SB3 zip of ``algo``; the spaces are
+    checked against the new run's env when its weights are loaded (:func:`_load_initial_weights`)."""
+    from js10_env.policy_files import PolicyFileError, check_policy_file
+
+    init_path = Path(path).resolve()
+    if not init_path.is_file():
+        raise TrainConfigError(f"--init-from: no model at {init_path}")
+    try:
+        check_policy_file(init_path, None)
+    except PolicyFileError as exc:
+        raise TrainConfigError(f"--init-from: {exc}") from None
+    saved_algo = detect_algo(init_path)
+    if saved_algo is not None and saved_algo != algo:
+        raise TrainConfigError(f"--init-from: {init_path.name} was trained with {saved_algo}, not --algo {algo}")
+    return init_path
+
+
+def _load_initial_weights(model: Any, init_path: Path, device: str) -> None:
+    """Copy the policy (and its optimizer state) of ``init_path`` into the fresh ``model``: the
+    same observation and action shapes and network, or TrainConfigError saying what differs."""
+    from js10_env.policy_files import _space_shape
+
+    data = _zip_data(init_path)
+    for key, space in (("observation_space", model.observation_space), ("action_space", model.action_space)):
+        shape = _space_shape(data.get(key))
+        if shape is not None and tuple(shape) != tuple(space.shape):
+            raise TrainConfigError(f"--init-from: {init_path.name} has an {key.split('_')[0]} shape {tuple(shape)}, the env {tuple(space.shape)}")
+    try:
+        model.set_parameters(str(init_path), exact_match=True, device=device)
+    except (RuntimeError, ValueError, KeyError) as exc:
+        raise TrainConfigError(f"--init-from: {init_path.name}'s network does not fit this run's policy (policy_kwargs differ?): {exc}") from None
+
+
 def detect_algo(path: str | Path) -> str | None:
     """``algo`` from the run's config.yml, else from the zip's policy class; None if unknown."""
     path = Path(path)
@@ -764,6 +803,7 @@ def _equivalent_command(
     device: str,
     torch_threads: int | None,
     vec: str = "auto",
+    init_from: Path | None = None,
 ) -> str:
     parts = ["js10", "train", "--env", env_id, "--algo", algo, "--seed", str(seed), "--timesteps", str(timesteps), "--n-envs", str(n_envs)]
     if vec != "auto":
@@ -775,6 +815,8 @@ def _equivalent_command(
     parts += ["--run-root", str(run_root), "--eval-freq", str(eval_freq), "--eval-episodes", str(eval_episodes), "--checkpoint-freq", str(checkpoint_freq)]
     if resume is not None:
         parts += ["--resume", str(resume)]
+    if init_from is not None:
+        parts += ["--init-from", str(init_from)]
     parts += ["--device", device]
     if torch_threads != 1:
         parts += ["--torch-threads", str(torch_threads or 0)]
@@ -801,13 +843,16 @@ def train(
     command: str | None = None,
     torch_threads: int | None = 1,
     vec: str = "auto",
+    init_from: str | Path | None = None,
 ) -> Path:
     """Train ``algo`` on ``env_id`` in a new run folder and return it (see the module docstring).
 
     ``hyperparams`` are overrides of the YAML entry; ``eval_freq`` and ``checkpoint_freq`` are in
     env steps (0 disables); ``callbacks`` are extra SB3 callbacks; ``command`` is the command line
     recorded in command.txt; ``torch_threads`` goes to ``torch.set_num_threads`` (None/0: torch's
-    default); ``vec`` how the training envs run (:data:`VEC_KINDS`, :func:`make_envs`). Raises
+    default); ``vec`` how the training envs run (:data:`VEC_KINDS`, :func:`make_envs`);
+    ``init_from`` a saved model (same algorithm, same observation and action shapes, any env id)
+    whose weights the new model starts from (:func:`check_init_from`; not with ``resume``). Raises
     :class:`TrainConfigError` (a ValueError) on a bad argument, before any run
     folder is made, and :class:`TrainingInterrupted` on Ctrl-C, after saving ``interrupted_model.zip``.
     """
@@ -825,6 +870,9 @@ def train(
     if vec not in VEC_KINDS:
         raise TrainConfigError(f"--vec: must be one of {list(VEC_KINDS)}, got {vec!r}")
 
+    init_path = check_init_from(init_from, algo) if init_from is not None else None
+    if init_path is not None and resume is not None:
+        raise TrainConfigError("--init-from: not with --resume (a resume goes on from its checkpoint's weights)")
     resume_path: Path | None = None
     source: dict[str, Any] | None = None
     if resume is not None:
@@ -907,6 +955,8 @@ def train(
                 model = cls(policy, train_env, seed=seed, device=device, verbose=verbose, **model_kwargs)
             except (TypeError, ValueError, AssertionError, KeyError) as exc:
                 raise TrainConfigError(f"--hyperparams: {algo} rejects the resolved hyperparameters {resolved}: {exc!r}") from None
+            if init_path is not None:
+                _load_initial_weights(model, init_path, device)
         else:
             model = cls.load(resume_path, env=train_env, device=device)
             model.set_random_seed(seed)
@@ -940,6 +990,7 @@ def train(
             "eval": {"freq": eval_freq, "episodes": eval_episodes, "seed": seed + EVAL_SEED_OFFSET, "deterministic": True} if eval_freq else None,
             "checkpoint_freq": checkpoint_freq,
             "resumed_from": str(resume_path) if resume_path is not None else None,
+            "initialized_from": str(init_path) if init_path is not None else None,
             "run_dir": str(run_dir),
             "started_at": datetime.now().isoformat(timespec="seconds"),
             "host": platform.node(),
@@ -977,6 +1028,7 @@ def train(
             device,
             torch_threads,
             vec,
+            init_path,
         )
         argv = command if command is not None else shlex.join([sys.executable, *sys.argv])
         record = f"# cwd\ncd {shlex.quote(os.getcwd())}\n# command line\n{argv}\n# equivalent js10 command\n{equivalent}\n"
@@ -1087,6 +1139,12 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         "--resume", default=None, metavar="CHECKPOINT.zip", help="continue a saved model up to --timesteps in its run folder (a new one if it has none)"
     )
     parser.add_argument(
+        "--init-from",
+        default=None,
+        metavar="MODEL.zip",
+        help="start a new run from this saved model's weights (same algorithm and spaces, any env id: e.g. a -v0 policy for -v1)",
+    )
+    parser.add_argument(
         "--eval-freq", type=int, default=DEFAULT_EVAL_FREQ, metavar="N", help=f"evaluate every N env steps, 0 disables (default {DEFAULT_EVAL_FREQ})"
     )
     parser.add_argument(
@@ -1127,6 +1185,7 @@ def train_from_args(args: argparse.Namespace) -> int:
             verbose=args.verbose,
             torch_threads=args.torch_threads,
             vec=args.vec,
+            init_from=args.init_from,
             command=shlex.join(sys.argv),
         )
     except TrainingInterrupted as exc:

@@ -263,3 +263,45 @@ def test_js10_cli_train(tmp_path: Path) -> None:
     run_dir = only_run_dir(tmp_path, "ppo")
     assert (run_dir / "final_model.zip").is_file() and (run_dir / "config.yml").is_file()
     check_action(load_model(run_dir / "final_model.zip"))
+
+
+def _policy_tensors(path: Path) -> dict[str, np.ndarray]:
+    model = load_model(path)
+    return {k: v.detach().cpu().numpy().copy() for k, v in model.policy.state_dict().items()}
+
+
+def test_init_from_starts_a_new_run_from_another_ids_weights(tmp_path: Path) -> None:
+    """A -v0 model's weights start a -v1 run: at learning rate 0 the final weights are the source's
+    to the bit, the new run's config records where they came from, and a fresh run's are not."""
+    small = ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])"]
+    argv = ["--env", ENV, "--algo", "ppo", "--n-envs", "1", "--timesteps", "64", "--run-root", str(tmp_path / "src"), "--eval-freq", "0", *small]
+    assert run_train(argv + QUIET[:3]) == 0
+    source = only_run_dir(tmp_path / "src", "ppo") / "final_model.zip"
+    frozen = [*small, "learning_rate=0.0"]
+    v1 = ["--env", "JS10/FreeMotion-v1", "--algo", "ppo", "--n-envs", "1", "--timesteps", "64", "--eval-freq", "0", *QUIET[:3]]
+    v1 += ["--env-kwargs", "observation_extras=[]"]  # the YAML's -v1 extras would give 66 observations against the source's 53
+    assert run_train([*v1, "--run-root", str(tmp_path / "init"), "--init-from", str(source), *frozen]) == 0
+    run_dir = next((tmp_path / "init" / "FreeMotion-v1").glob("ppo_seed0_*"))
+    want, got = _policy_tensors(source), _policy_tensors(run_dir / "final_model.zip")
+    assert want.keys() == got.keys() and all(np.array_equal(want[k], got[k]) for k in want)
+    assert read_config(run_dir)["initialized_from"] == str(source.resolve())
+    assert f"--init-from {source.resolve()}" in (run_dir / "command.txt").read_text()
+    assert run_train([*v1, "--run-root", str(tmp_path / "fresh"), *frozen]) == 0
+    fresh = _policy_tensors(next((tmp_path / "fresh" / "FreeMotion-v1").glob("ppo_seed0_*")) / "final_model.zip")
+    assert not all(np.array_equal(want[k], fresh[k]) for k in want)
+
+
+def test_init_from_refuses_what_cannot_fit(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from js10_env.shipped import get_policy
+
+    polishing = get_policy("shipped:Polishing-v0/ppo_seed0").path
+    base = ["--env", ENV, "--algo", "ppo", "--timesteps", "64", "--run-root", str(tmp_path), *QUIET]
+    cases = [
+        (["--init-from", str(tmp_path / "missing.zip")], "no model at"),
+        (["--init-from", str(polishing)], "shape"),  # 15 actions into a 7-action env
+        (["--algo", "sac", "--init-from", str(polishing)], "trained with ppo, not --algo sac"),
+        (["--init-from", str(polishing), "--resume", str(polishing)], "not with --resume"),
+    ]
+    for extra, needle in cases:
+        assert run_train([*base, *extra]) == 2
+        assert needle in capsys.readouterr().err, needle
