@@ -142,5 +142,17 @@ JS10/ObstacleCircling-v1:
     residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25, 0.5, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0]
     observation_extras: [position_error_mm, position_error_integral, previous_action]
 
+# Since 2026-12-19: fine-tuned from the -v0 policies (js10 train ... --init-from agents/policies/Polishing/ppo_seed<S>.zip,
+# seed S from -v0 seed S), 150k steps, rollouts of 8192 samples (n_steps 4096 x 2 envs), batch 256, 5 epochs and the
+# learning rate decayed from 1e-4: trained from scratch on the -v1 plants with the -v0 settings, every seed ended worse
+# than its zero residual (33.5 N at 4.0 s, force RMSE 3.6 N nominal); from scratch with these larger rollouts and the
+# smaller rate it stayed near it (21 N at 2.6 s, 0.57 N), with the observation extras too (19 N at 3.0 s, 0.55 N;
+# 17 N at 3.1 s with the approach-time term 5x): slower than the baseline every time. The -v0 policies themselves
+# score 16 N at 2.0 s and 0.31 N on the nominal plant and 31 N at 1.9 s and 0.74 N on the randomized split (seed 0).
 JS10/Polishing-v1:
   <<: *ppo-polishing
+  n_timesteps: 150000
+  n_steps: 4096
+  batch_size: 256
+  n_epochs: 5
+  learning_rate: lin_1.0e-4
