@@ -60,8 +60,10 @@ class EnvConfig:
     """Draw a new plant at every reset from ``plant_ranges`` (the ``-v1`` tasks; see
     :mod:`js10_env.randomization`); the analytic model stays the nominal one. ``plant``,
     ``plant_effects`` or ``exact_plant`` fix one plant instead."""
-    plant_ranges: PlantRanges | None = None
-    """The plant distribution of ``plant_randomization`` (default :class:`PlantRanges`)."""
+    plant_ranges: PlantRanges | dict[str, Any] | None = None
+    """The plant distribution of ``plant_randomization`` (default :class:`PlantRanges`): a
+    :class:`PlantRanges`, or a dict of some of its fields, each a (min, max) pair, over the
+    defaults (``{"joint_friction_scale": (0.1, 2.0)}``; YAML and ``--env-kwargs`` give lists)."""
     plant: PlantParameters | str | None = None
     """One fixed plant: a :class:`PlantParameters`, ``"nominal"`` or the name of an OOD plant
     (:data:`~js10_env.randomization.OOD_PLANTS`); it turns ``plant_randomization`` off."""
@@ -298,8 +300,15 @@ class EnvConfig:
         return {}
 
     def _check_plant(self) -> None:
+        if isinstance(self.plant_ranges, dict):
+            known = [f.name for f in fields(PlantRanges)]
+            unknown = sorted(set(self.plant_ranges) - set(known))
+            if unknown:
+                raise ConfigError(f"plant_ranges has unknown fields {unknown}; known: {known}")
+            pairs = {k: tuple(v) if isinstance(v, list) else v for k, v in self.plant_ranges.items()}
+            object.__setattr__(self, "plant_ranges", PlantRanges(**pairs))
         if self.plant_ranges is not None and not isinstance(self.plant_ranges, PlantRanges):
-            raise ConfigError(f"plant_ranges must be a PlantRanges or None, got {type(self.plant_ranges).__name__}")
+            raise ConfigError(f"plant_ranges must be a PlantRanges, a dict of its fields or None, got {type(self.plant_ranges).__name__}")
         if self.plant is None:
             return
         if isinstance(self.plant, str):

@@ -180,8 +180,26 @@ def test_plant_options_are_validated() -> None:
         JS10Env(task="Polishing", plant="exact", exact_plant=True)
     with pytest.raises(ConfigError, match="plant_randomization must be True or False"):
         JS10Env(task="Polishing", plant_randomization="yes")
-    with pytest.raises(ConfigError, match="plant_ranges"):
-        JS10Env(task="Polishing", plant_randomization=True, plant_ranges={"payload_mass": (0, 1)})
+    with pytest.raises(ConfigError, match=r"plant_ranges has unknown fields \['payload'\]"):
+        JS10Env(task="Polishing", plant_randomization=True, plant_ranges={"payload": (0, 1)})
+    with pytest.raises(ConfigError, match=r"PlantRanges.payload_mass must be \(min, max\)"):
+        JS10Env(task="Polishing", plant_randomization=True, plant_ranges={"payload_mass": [1.0, 0.5]})
+    with pytest.raises(ConfigError, match="plant_ranges must be"):
+        JS10Env(task="Polishing", plant_randomization=True, plant_ranges=[("payload_mass", (0, 1))])
+
+
+def test_plant_ranges_as_a_dict_are_those_fields_over_the_defaults() -> None:
+    """A dict (as YAML and --env-kwargs give it, lists for pairs) is PlantRanges with those fields
+    replaced, and draws the same plants as that PlantRanges."""
+    from dataclasses import replace
+
+    from js10_env.randomization import PlantRanges
+
+    as_dict = JS10Env(task="FreeMotion", plant_randomization=True, plant_ranges={"joint_friction_scale": [0.1, 2.0]})
+    expected = replace(PlantRanges(), joint_friction_scale=(0.1, 2.0))
+    assert as_dict.config.plant_ranges == expected
+    as_object = JS10Env(task="FreeMotion", plant_randomization=True, plant_ranges=expected)
+    assert as_dict.reset(seed=5)[1]["plant"] == as_object.reset(seed=5)[1]["plant"]
 
 
 def test_plant_randomization_off_and_fixed_plants_give_the_v0_plant() -> None:
