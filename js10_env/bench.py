@@ -378,10 +378,15 @@ OOD_TOLERANCE: tuple[tuple[str, float], ...] = (("_mm", 0.05), ("_s", 0.02), ("i
 
 
 def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, str]], ood: bool) -> tuple[list[str], bool]:
-    """One verdict row's cells and whether every criterion holds."""
+    """One verdict row's cells and whether every criterion holds (see :func:`_row_status` for a
+    baseline without a value)."""
     cells, ok = [], True
     for metric, rule in criteria:
         lm, bm = r.metrics.get(metric), base.metrics.get(metric)
+        if ood and lm and bm and math.isnan(float(bm.get("mean", math.nan))) and not math.isnan(float(lm.get("mean", math.nan))):
+            cells.append(f"{metric}: {lm['mean']:.4g} vs none ({NO_BASELINE_VALUE})")
+            ok = False
+            continue
         if not lm or not bm or any(math.isnan(float(lm.get(k, math.nan))) for k in ("mean", "ci95_low", "ci95_high")):
             cells.append(f"{metric}: n/a")
             ok = False
@@ -403,8 +408,23 @@ def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, st
     return cells, ok
 
 
-def split_verdicts(records: Sequence[EvalResult]) -> list[tuple[str, str, str, str, bool]]:
-    """(env id, split, plant, row text, ok) per v1 task and split row with a learned policy."""
+NO_BASELINE_VALUE = "the baseline has none: undefined in all its episodes"
+"""What an OOD cell says where the baseline's metric is undefined in every episode (Polishing on
+``high_friction``: the thesis controller never touches the workpiece) and the learned policy's is not."""
+
+
+def _row_status(cells: Sequence[str], ok: bool) -> str:
+    """``yes`` (every criterion holds), ``n/a`` (none fails but some have no baseline value to
+    compare with) or ``no``."""
+    if ok:
+        return "yes"
+    failed = [c for c in cells if c.endswith(" NO") or c.endswith(": n/a")]
+    return "n/a" if not failed and any(NO_BASELINE_VALUE in c for c in cells) else "no"
+
+
+def split_verdicts(records: Sequence[EvalResult]) -> list[tuple[str, str, str, str, str]]:
+    """(env id, split, plant, row text, status) per v1 task and split row with a learned policy;
+    status as :func:`_row_status`."""
     from js10_env.randomization import SPLITS
     from js10_env.registration import V1_IDS
 
@@ -420,8 +440,16 @@ def split_verdicts(records: Sequence[EvalResult]) -> list[tuple[str, str, str, s
                 candidates = [r for r in learned if r.policy.endswith("seeds pooled)")] or learned
                 for r in candidates if base is not None else []:
                     cells, ok = _row_cells(r, base, criteria, split == "ood")
-                    out.append((env_id, split, plant, f"`{r.policy}` vs `{base_spec}`: {'; '.join(cells)}", ok))
+                    out.append((env_id, split, plant, f"`{r.policy}` vs `{base_spec}`: {'; '.join(cells)}", _row_status(cells, ok)))
     return out
+
+
+def _verdict_word(ood: bool, status: str, bold_fail: bool) -> str:
+    if status == "n/a":
+        return "not comparable"
+    if ood:
+        return "no worse" if status == "yes" else "**worse**"
+    return "**beats it**" if status == "yes" else ("**does not beat it**" if bold_fail else "does not beat it")
 
 
 def split_matrix_markdown(records: Sequence[EvalResult]) -> str:
@@ -442,16 +470,16 @@ def split_matrix_markdown(records: Sequence[EvalResult]) -> str:
             continue
         cells = []
         for split, plant in columns:
-            found = [ok for e, s, p, _, ok in verdicts if (e, s, p) == (env_id, split, plant)]
-            ood = split == "ood"
-            cells.append("—" if not found else ("no worse" if ood else "**beats it**") if found[0] else ("**worse**" if ood else "does not beat it"))
+            found = [status for e, s, p, _, status in verdicts if (e, s, p) == (env_id, split, plant)]
+            cells.append("—" if not found else _verdict_word(split == "ood", found[0], bold_fail=split == "ood"))
         if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
             cells = ["no learned -v1 policy"] + [""] * (len(columns) - 1)
         lines.append(f"| {env_id} | " + " | ".join(cells) + " |")
     note = (
         "Learned -v1 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
         "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) and no "
-        "early end where it finishes. The criteria behind each cell and the score tables per split: `results/results.md`."
+        "early end where it finishes; \"not comparable\" where the baseline has no value to compare with (it never touches the "
+        "workpiece) and nothing else fails. The criteria behind each cell and the score tables per split: `results/results.md`."
     )
     return "#### On plants they never saw: the -v1 verdicts per split\n\n" + note + "\n\n" + head + "\n".join(lines) + "\n"
 
@@ -470,10 +498,10 @@ def split_verdict_markdown(records: Sequence[EvalResult]) -> str:
         if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
             lines.append(f"| {env_id} | all | no learned -v1 policy shipped | **not shown** |")
             continue
-        for e, split, plant, text, ok in verdicts:
+        for e, split, plant, text, status in verdicts:
             if e != env_id:
                 continue
-            verdict = ("no worse" if ok else "**worse**") if split == "ood" else ("**beats it**" if ok else "**does not beat it**")
+            verdict = _verdict_word(split == "ood", status, bold_fail=True)
             where = f"{split}" + (f" `{plant}`" if plant else "")
             lines.append(f"| {env_id} | {where} | {text} | {verdict} |")
     if not lines:

@@ -230,7 +230,8 @@ def test_yaml_hyperparams(env_id: str, algo: str) -> None:
     hp = load_hyperparams(env_id, algo)
     rate = hp["learning_rate"]  # a number or "lin_<number>" (linear decay from it to 0)
     initial_rate = float(rate.removeprefix("lin_")) if isinstance(rate, str) else rate
-    assert hp["policy"] == "MlpPolicy" and initial_rate == pytest.approx(3e-4) and hp["gamma"] in (0.98, 0.99)
+    fine_tune = algo == "ppo" and env_id == "JS10/Polishing-v1"  # fine-tuned from -v0 (ppo.yml): a smaller rate, larger rollouts
+    assert hp["policy"] == "MlpPolicy" and initial_rate == pytest.approx(1e-4 if fine_tune else 3e-4) and hp["gamma"] in (0.98, 0.99)
     assert isinstance(hp.get("env_kwargs", {}), dict)
     assert hp["n_timesteps"] <= (150_000 if algo == "sac" else 500_000)
     kwargs = build_model_kwargs(algo, hp, n_actions=7)
@@ -239,7 +240,9 @@ def test_yaml_hyperparams(env_id: str, algo: str) -> None:
     if algo == "sac":
         assert (hp["buffer_size"], hp["batch_size"], hp["train_freq"], hp["gradient_steps"]) == (200_000, 256, 1, 1)
     else:
-        assert hp["n_epochs"] == 10 and 512 <= hp["n_steps"] <= 1024 and (hp["n_steps"] * hp["n_envs"]) % hp["batch_size"] == 0
+        rollout = (5, 4096) if fine_tune else (10, None)
+        assert hp["n_epochs"] == rollout[0] and (hp["n_steps"] == rollout[1] if fine_tune else 512 <= hp["n_steps"] <= 1024)
+        assert (hp["n_steps"] * hp["n_envs"]) % hp["batch_size"] == 0
 
 
 def test_td3_fallback_and_schedules() -> None:

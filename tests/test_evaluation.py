@@ -431,6 +431,18 @@ def test_split_rows_and_the_ood_verdict_tolerances() -> None:
     cells = [c.strip() for c in matrix.strip("|").split("|")]
     assert cells[:7] == ["JS10/FreeMotion-v1", "**beats it**", "—", "no worse", "—", "**worse**", "**worse**"]
 
+    # a baseline without a value (undefined in all its episodes, as Polishing's metrics without contact): not comparable,
+    # unless something else fails
+    nan = float("nan")
+    no_value = [rec(base, "ood", "high_friction", [nan, nan, nan], [0, 0, 0]), rec(learned, "ood", "high_friction", [1.0, 1.1, 0.9], [0, 0, 0])]
+    row = next(line for line in split_verdict_markdown(records + no_value).splitlines() if "`high_friction`" in line)
+    assert row.endswith("| not comparable |") and "position_rmse_mm: 1 vs none (the baseline has none" in row
+    ended = [no_value[0], rec(learned, "ood", "high_friction", [1.0, 1.1, 0.9], [0, 1, 0])]
+    row = next(line for line in split_verdict_markdown(records + ended).splitlines() if "`high_friction`" in line)
+    assert row.endswith("| **worse** |")
+    matrix = next(line for line in split_matrix_markdown(records + no_value).splitlines() if line.startswith("| JS10/FreeMotion-v1"))
+    assert [c.strip() for c in matrix.strip("|").split("|")][4] == "not comparable"
+
 
 
 def test_eval_refuses_a_corrupt_policy_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
