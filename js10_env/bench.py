@@ -320,7 +320,8 @@ def verdict_markdown(records: Sequence[EvalResult]) -> str:
         if base is None or not candidates:
             continue
         for r in candidates:
-            cells, ok = _row_cells(r, base, criteria, ood=False)
+            cells, status = _row_cells(r, base, criteria, ood=False)
+            ok = status == "yes"
             outcome = f"**{'beats it' if ok else 'does not beat it'}**"
             if extra:  # another scripted variant: information, not the verdict
                 outcome = f"(information) {'better' if ok else 'not better'}"
@@ -377,54 +378,45 @@ def _no_worse(metric: str, rule: str, learned: dict[str, float], base: dict[str,
 OOD_TOLERANCE: tuple[tuple[str, float], ...] = (("_mm", 0.05), ("_s", 0.02), ("impact_peak_N", 2.0), ("force_rmse_N", 0.1), ("_Nm", 10.0))
 
 
-def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, str]], ood: bool) -> tuple[list[str], bool]:
-    """One verdict row's cells and whether every criterion holds (see :func:`_row_status` for a
-    baseline without a value)."""
-    cells, ok = [], True
-    for metric, rule in criteria:
-        lm, bm = r.metrics.get(metric), base.metrics.get(metric)
-        if ood and lm and bm and math.isnan(float(bm.get("mean", math.nan))) and not math.isnan(float(lm.get("mean", math.nan))):
-            cells.append(f"{metric}: {lm['mean']:.4g} vs none ({NO_BASELINE_VALUE})")
-            ok = False
-            continue
-        if not lm or not bm or any(math.isnan(float(lm.get(k, math.nan))) for k in ("mean", "ci95_low", "ci95_high")):
-            cells.append(f"{metric}: n/a")
-            ok = False
-            continue
-        defined = int(lm.get("n", r.episodes))
-        if defined < r.episodes:  # e.g. no contact in some episodes: the criterion is not met
-            cells.append(f"{metric}: defined in {defined} of {r.episodes} episodes NO")
-            ok = False
-            continue
-        met = _no_worse(metric, rule, lm, bm) if ood else _criterion_met(rule, lm, bm)
-        ok &= met
-        shown = "no worse" if ood else rule.replace("_", " ")
-        cells.append(f"{metric} ({shown}): {lm['mean']:.4g} vs {bm['mean']:.4g} {'yes' if met else 'NO'}")
-    if ood:
-        ended, base_ended = r.metrics.get("terminated", {}).get("mean", 0.0), base.metrics.get("terminated", {}).get("mean", 0.0)
-        early = ended > 0 and base_ended == 0
-        ok &= not early
-        cells.append(f"ended early: {ended:.2g} vs {base_ended:.2g} {'NO' if early else 'yes'}")
-    return cells, ok
-
-
 NO_BASELINE_VALUE = "the baseline has none: undefined in all its episodes"
 """What an OOD cell says where the baseline's metric is undefined in every episode (Polishing on
 ``high_friction``: the thesis controller never touches the workpiece) and the learned policy's is not."""
 
 
-def _row_status(cells: Sequence[str], ok: bool) -> str:
-    """``yes`` (every criterion holds), ``n/a`` (none fails but some have no baseline value to
-    compare with) or ``no``."""
-    if ok:
-        return "yes"
-    failed = [c for c in cells if c.endswith(" NO") or c.endswith(": n/a")]
-    return "n/a" if not failed and any(NO_BASELINE_VALUE in c for c in cells) else "no"
+def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, str]], ood: bool) -> tuple[list[str], str]:
+    """One verdict row's cells and its status: ``yes`` (every criterion holds), ``n/a`` (none
+    fails, but some have no baseline value to compare with, :data:`NO_BASELINE_VALUE`) or ``no``."""
+    cells, failed, incomparable = [], False, False
+    for metric, rule in criteria:
+        lm, bm = r.metrics.get(metric), base.metrics.get(metric)
+        if ood and lm and bm and math.isnan(float(bm.get("mean", math.nan))) and not math.isnan(float(lm.get("mean", math.nan))):
+            cells.append(f"{metric}: {lm['mean']:.4g} vs none ({NO_BASELINE_VALUE})")
+            incomparable = True
+            continue
+        if not lm or not bm or any(math.isnan(float(lm.get(k, math.nan))) for k in ("mean", "ci95_low", "ci95_high")):
+            cells.append(f"{metric}: n/a")
+            failed = True
+            continue
+        defined = int(lm.get("n", r.episodes))
+        if defined < r.episodes:  # e.g. no contact in some episodes: the criterion is not met
+            cells.append(f"{metric}: defined in {defined} of {r.episodes} episodes NO")
+            failed = True
+            continue
+        met = _no_worse(metric, rule, lm, bm) if ood else _criterion_met(rule, lm, bm)
+        failed |= not met
+        shown = "no worse" if ood else rule.replace("_", " ")
+        cells.append(f"{metric} ({shown}): {lm['mean']:.4g} vs {bm['mean']:.4g} {'yes' if met else 'NO'}")
+    if ood:
+        ended, base_ended = r.metrics.get("terminated", {}).get("mean", 0.0), base.metrics.get("terminated", {}).get("mean", 0.0)
+        early = ended > 0 and base_ended == 0
+        failed |= early
+        cells.append(f"ended early: {ended:.2g} vs {base_ended:.2g} {'NO' if early else 'yes'}")
+    return cells, "no" if failed else "n/a" if incomparable else "yes"
 
 
 def split_verdicts(records: Sequence[EvalResult]) -> list[tuple[str, str, str, str, str]]:
     """(env id, split, plant, row text, status) per v1 task and split row with a learned policy;
-    status as :func:`_row_status`."""
+    status as :func:`_row_cells`'s."""
     from js10_env.randomization import SPLITS
     from js10_env.registration import V1_IDS
 
@@ -439,8 +431,8 @@ def split_verdicts(records: Sequence[EvalResult]) -> list[tuple[str, str, str, s
                 learned = [r for r in group if not r.policy.startswith("baseline:")]
                 candidates = [r for r in learned if r.policy.endswith("seeds pooled)")] or learned
                 for r in candidates if base is not None else []:
-                    cells, ok = _row_cells(r, base, criteria, split == "ood")
-                    out.append((env_id, split, plant, f"`{r.policy}` vs `{base_spec}`: {'; '.join(cells)}", _row_status(cells, ok)))
+                    cells, status = _row_cells(r, base, criteria, split == "ood")
+                    out.append((env_id, split, plant, f"`{r.policy}` vs `{base_spec}`: {'; '.join(cells)}", status))
     return out
 
 
