@@ -7,7 +7,9 @@ Action (Box [-1, 1], out-of-range values clipped, NaN/inf refused), with k task 
     [null_space_actions: log k_o, log f(X_o), log joint-limit gain, posture offsets (6), posture gain]
 
 ``fixed_gains`` keeps only the offsets (and the null-space dimensions). The decoded values are
-held for the next ``frame_skip`` physics steps in a :class:`HeldCommand`.
+held for the next ``frame_skip`` physics steps in a :class:`HeldCommand`. With
+``offset_mode="incremental"`` the offset dimensions are rates: the held offsets integrate them
+(``EnvConfig.offset_mode``), and a zero offset action holds them.
 
 The null-space dimensions (``null_space_actions``, ObstacleCircling-v1) shape how the redundancy
 is used; everything they set is a joint torque that the OSC projects through N^T (eq. 3.42), so
@@ -85,9 +87,10 @@ class ActionCodec:
         task: the task (motion axes, force set-point, rotation).
         nominal_kp: the base OSC stiffness on the six axes (kept where no action sets it).
         controller: the OSC whose gains a decoded action sets.
+        policy_dt: the policy step (s), for incremental offsets.
     """
 
-    def __init__(self, config: EnvConfig, task: Any, nominal_kp: np.ndarray, controller: Any) -> None:
+    def __init__(self, config: EnvConfig, task: Any, nominal_kp: np.ndarray, controller: Any, policy_dt: float = 0.02) -> None:
         self.task = task
         self.controller = controller
         self.polishing = task.name == "Polishing"
@@ -102,6 +105,10 @@ class ActionCodec:
         self.max_force_offset = config.max_force_offset
         self.motion_axes = np.array(task.motion_axes, dtype=np.intp)
         self.offset_scale = np.array([config.max_position_offset if ax < 3 else config.max_rotation_offset for ax in task.motion_axes])
+        self.incremental = config.offset_mode == "incremental"
+        """Whether the offset dimensions are the offsets' rates (``EnvConfig.offset_mode``)."""
+        self.offset_step = self.offset_scale * (policy_dt / config.offset_ramp_time)
+        """Incremental offsets: the change per policy step at action +-1 (m, rad)."""
         size = 2 * k + 1 + (4 if self.polishing else 0) if self.variable else k
         self.null_space = config.null_space_actions
         """Whether the null-space dimensions are appended (module docstring)."""
@@ -254,8 +261,13 @@ class ActionCodec:
         task = self.task
         k = self.n_offsets
         axes = self.motion_axes
-        command.offsets = np.zeros(6)
-        command.offsets[axes] = a[:k] * self.offset_scale
+        if self.incremental:  # the held offsets integrate the rate, within +-max offset
+            held = command.offsets[axes] + a[:k] * self.offset_step
+            command.offsets = np.zeros(6)
+            command.offsets[axes] = np.minimum(np.maximum(held, -self.offset_scale), self.offset_scale)
+        else:
+            command.offsets = np.zeros(6)
+            command.offsets[axes] = a[:k] * self.offset_scale
         rotation_offset = command.offsets[3:]
         command.target_rotation = pin.exp3(rotation_offset) @ task.rotation if rotation_offset.any() else task.rotation
         if self.variable:

@@ -19,6 +19,8 @@ from js10_env.randomization import PlantParameters, PlantRanges, named_plant
 
 ActionMode = Literal["variable_impedance", "fixed_gains"]
 ACTION_MODES: tuple[str, ...] = ("variable_impedance", "fixed_gains")
+OFFSET_MODES: tuple[str, ...] = ("absolute", "incremental")
+REFERENCE_TIMES: tuple[str, ...] = ("step_end", "measurement")
 PHYSICS_LOOPS: tuple[str, ...] = ("auto", "per_step", "compiled")
 MODEL_DYNAMICS: tuple[str, ...] = ("auto", "compiled", "pinocchio")
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
@@ -75,6 +77,17 @@ class EnvConfig:
     """Set-point offset (m) at action +-1 on a translational axis."""
     max_rotation_offset: float = 0.1
     """Set-point offset (rad) at action +-1 on a rotational axis."""
+    offset_mode: str = "absolute"
+    """How the offset dimensions set the set-point offsets: ``absolute`` (default), the offset
+    is the action times ``max_position_offset`` (``max_rotation_offset``); ``incremental``, the
+    action is the offset's rate: each policy step adds action * max offset * dt /
+    ``offset_ramp_time`` to the held offset, clipped to +-max offset, zero at reset. A zero
+    action then holds the offset, so an offset is a state the policy moves from what it
+    measures, not a value it must output at every step (a "relative" target, as Isaac Lab's
+    OSC and robosuite's delta actions)."""
+    offset_ramp_time: float = 1.0
+    """``incremental`` offsets: the time (s, 0.02..60) an action of +-1 takes to move an
+    offset from 0 to its maximum."""
     stiffness_range: tuple[float, float] = (25.0, 2500.0)
     """(k_min, k_max) of the log-scaled stiffness action (1/s^2), 0 < k_min < k_max <= 1e5."""
     damping_ratio_range: tuple[float, float] = (0.3, 2.0)
@@ -176,8 +189,18 @@ class EnvConfig:
     observation_extras: tuple[str, ...] = ()
     """Opt-in observation terms appended after the 53, in this order, from
     :data:`~js10_env.observation.OBSERVATION_EXTRAS`: ``position_error_mm``,
-    ``position_error_integral``, ``force_error_integral`` (Polishing only), ``previous_action``.
+    ``position_error_integral``, ``force_error_integral`` (Polishing only), ``set_point_offset_mm``,
+    ``previous_action``.
     Each is computed from what the robot measures; () (the default) leaves the observation as it is."""
+    observation_reference_time: str = "step_end"
+    """When the observation's reference (now and its look-ahead, and so the observed position
+    error and its extras) is taken. The observed state is the last control step's measurement,
+    one physics step before the policy step's end. ``step_end`` (the default, and every
+    ``-v0``/``-v1`` episode as published): the reference at the step's end, so the observed
+    error also holds the reference's motion over one physics step, v dt (0.29 mm on
+    FreeMotion's circle at 0.29 m/s, along the path), which no plant has; ``measurement``: the
+    reference at the measured state's time, so the observed error is the error the metrics
+    score (docs/environments.md)."""
     error_integral_timeconst: float = 0.5
     """Time constant (s, 0.02..60) of the leaky integrals of ``observation_extras``."""
     thesis_literal: bool = False
@@ -198,6 +221,9 @@ class EnvConfig:
 
         _choice("task", self.task, tuple(TASKS))
         _choice("action_mode", self.action_mode, ACTION_MODES)
+        _choice("offset_mode", self.offset_mode, OFFSET_MODES)
+        _choice("observation_reference_time", self.observation_reference_time, REFERENCE_TIMES)
+        _number("offset_ramp_time", self.offset_ramp_time, low=0.02, high=60.0)
         _choice("physics_loop", self.physics_loop, PHYSICS_LOOPS)
         _choice("model_dynamics", self.model_dynamics, MODEL_DYNAMICS)
         _choice("approach_damping_axes", self.approach_damping_axes, DAMPING_AXES)

@@ -79,10 +79,12 @@ class JS10Env(gym.Env):
         self.base_osc = cfg.osc_config()
         self.controller = OperationalSpaceController(replace(self.base_osc, task_axes=self.task.task_axes))
         self.nominal_kp = np.broadcast_to(np.asarray(self.base_osc.kp, dtype=float), (6,)).copy()
-        self.actions = ActionCodec(cfg, self.task, self.nominal_kp, self.controller)
+        self.actions = ActionCodec(cfg, self.task, self.nominal_kp, self.controller, policy_dt=self.dt)
         self.action_space = self.actions.space
         self.max_steps = int(round(self.task.duration / self.dt))
-        self.references = ReferenceTable(self.task, cfg.frame_skip, self.physics_dt, self.max_steps)
+        self.references = ReferenceTable(
+            self.task, cfg.frame_skip, self.physics_dt, self.max_steps, at_measurement=cfg.observation_reference_time == "measurement"
+        )
         self.obstacle_potential = self._obstacle_potential()
         self.tracer = TraceRecorder(self.is_polishing, len(self.task.task_axes) == 6) if cfg.record_trace else None
         self.physics = PhysicsLoop(cfg, self.task, self.plant, self.model, self.controller, self.references, self.obstacle_potential, self.tracer)
@@ -250,7 +252,7 @@ class JS10Env(gym.Env):
         references = self.references.observed(physics.physics_step_count, physics.time)
         force_setpoint = self.task.force_setpoint + self.command.force_offset if self.is_polishing else 0.0  # type: ignore[attr-defined]
         if action is not None:
-            self.observer.advance(physics.state, references[0], physics.ft_reading, force_setpoint, action)
+            self.observer.advance(physics.state, references[0], physics.ft_reading, force_setpoint, action, self.command.offsets)
         return self.observer.build(physics.state, references, physics.ft_reading, force_setpoint, self.task.task_distance(self), physics.time)
 
     def _trace_policy_step(self) -> None:

@@ -6,7 +6,8 @@ phase); nothing about the plant's unmodelled effects. Scales are in docs/environ
 
 ``EnvConfig.observation_extras`` appends short-memory terms, in the order given, after the 53
 (:data:`OBSERVATION_EXTRAS`): the tool's position error at millimetre resolution, a leaky
-integral of it, a leaky integral of Polishing's force error and the previous action. They are
+integral of it, a leaky integral of Polishing's force error, the held set-point offset and the
+previous action. They are
 computed from the same measurements, so a policy that sees them can infer what the plant does
 (a steady error is friction or payload the model lacks) instead of memorising one plant's offset.
 Without extras the observation is exactly the 53 values, to the bit.
@@ -54,6 +55,10 @@ OBSERVATION_EXTRAS: dict[str, str] = {
         "Polishing only: leaky integral (as above) of the force error, F/T z reading minus the commanded force "
         "set-point, in N s, clipped to +-10 (1 value; 0 at reset)"
     ),
+    "set_point_offset_mm": (
+        "the held set-point offset on x, y, z (set-point minus reference) in mm, clipped to +-10 (3 values; 0 at reset); "
+        "with offset_mode='incremental' it is the state the offset actions move"
+    ),
     "previous_action": (
         "the action applied at the previous step, in the action box (with a residual base: base plus scaled residual, clipped) (action size values; 0 at reset)"
     ),
@@ -65,7 +70,7 @@ EXTRA_CLIP = 10.0
 
 def extra_size(name: str, action_size: int) -> int:
     """How many values the extra term ``name`` adds."""
-    return {"position_error_mm": 3, "position_error_integral": 3, "force_error_integral": 1}.get(name, action_size)
+    return {"position_error_mm": 3, "position_error_integral": 3, "force_error_integral": 1, "set_point_offset_mm": 3}.get(name, action_size)
 
 
 def observation_layout(extras: tuple[str, ...] = (), action_size: int = 0) -> dict[str, tuple[int, int]]:
@@ -99,22 +104,27 @@ class ObservationBuilder:
         self.error_integral = np.zeros(3)
         self.force_integral = 0.0
         self.previous_action = np.zeros(action_size)
+        self.set_point_offset = np.zeros(3)
 
     def reset(self) -> None:
         """Zero the extras' memory (the integrals and the previous action) for a new episode."""
         self.error_integral[:] = 0.0
         self.force_integral = 0.0
         self.previous_action[:] = 0.0
+        self.set_point_offset[:] = 0.0
 
-    def advance(self, state: Any, reference: np.ndarray, ft: np.ndarray, force_setpoint: float, action: np.ndarray) -> None:
+    def advance(self, state: Any, reference: np.ndarray, ft: np.ndarray, force_setpoint: float, action: np.ndarray, offsets: np.ndarray | None = None) -> None:
         """One policy step of the extras' memory, from the step's end: the integrals take the error
-        now, the previous action becomes ``action`` (the step's applied action, in the box)."""
+        now, the previous action becomes ``action`` (the step's applied action, in the box) and
+        the held set-point offset ``offsets`` (m, the first three of the command's six)."""
         if not self.extras:
             return
         self.error_integral *= self.decay
         self.error_integral += self.dt * (state.position - reference)
         self.force_integral = self.decay * self.force_integral + self.dt * (float(ft[2]) - force_setpoint) if self.polishing else 0.0
         self.previous_action[:] = action
+        if offsets is not None:
+            self.set_point_offset[:] = offsets[:3]
 
     def _extras(self, err: np.ndarray) -> list[np.ndarray]:
         parts: list[np.ndarray] = []
@@ -123,6 +133,8 @@ class ObservationBuilder:
                 parts.append(np.clip(1e3 * err, -EXTRA_CLIP, EXTRA_CLIP))
             elif name == "position_error_integral":
                 parts.append(np.clip(1e3 * self.error_integral, -EXTRA_CLIP, EXTRA_CLIP))
+            elif name == "set_point_offset_mm":
+                parts.append(np.clip(1e3 * self.set_point_offset, -EXTRA_CLIP, EXTRA_CLIP))
             elif name == "force_error_integral":
                 parts.append(np.array([min(max(self.force_integral, -EXTRA_CLIP), EXTRA_CLIP)]))
             else:

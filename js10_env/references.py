@@ -17,10 +17,18 @@ LOOKAHEAD = np.array([0.0, 0.1, 0.2])
 
 class ReferenceTable:
     """The reference of ``task`` at the physics rate (``physics_dt``) over ``max_steps`` policy
-    steps of ``frame_skip`` physics steps, and its look-ahead at the policy rate."""
+    steps of ``frame_skip`` physics steps, and its look-ahead at the policy rate.
 
-    def __init__(self, task: Any, frame_skip: int, physics_dt: float, max_steps: int) -> None:
+    The observed look-ahead is taken at the policy step's end time t, or, with
+    ``at_measurement``, at the time of the measured state the observation holds: the last
+    control step's, t - ``physics_dt`` after a step (t = 0 at reset). With it, the observed
+    position error is the tracking error the task's metrics score (state and reference at the
+    same instant); at t it also holds the reference's motion over one physics step, v dt
+    (``EnvConfig.observation_reference_time``)."""
+
+    def __init__(self, task: Any, frame_skip: int, physics_dt: float, max_steps: int, at_measurement: bool = False) -> None:
         self.task = task
+        self.at_measurement = at_measurement
         self.frame_skip = frame_skip
         self.physics_dt = physics_dt
         self.max_steps = max_steps
@@ -34,7 +42,8 @@ class ReferenceTable:
         times = starts[:n, None] + dt * np.arange(fs)
         rows = self.rows(times.reshape(-1))
         self._table = (times, *(r.reshape(n, fs, -1) for r in rows[1:]))
-        self._lookahead = self.task.reference_batch((starts[:, None] + LOOKAHEAD).reshape(-1))[0].reshape(n + 1, -1, 3)
+        observed = np.maximum(starts - dt, 0.0) if self.at_measurement else starts
+        self._lookahead = self.task.reference_batch((observed[:, None] + LOOKAHEAD).reshape(-1))[0].reshape(n + 1, -1, 3)
 
     def physics(self, physics_step_count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Times, positions (fs, 3), velocities and accelerations (fs, 6; rotational part zero)
@@ -60,4 +69,6 @@ class ReferenceTable:
         step, rest = divmod(physics_step_count, self.frame_skip)
         if rest == 0 and step < len(self._lookahead):
             return self._lookahead[step]
+        if self.at_measurement and physics_step_count > 0:
+            time = time - self.physics_dt
         return self.task.reference_batch(time + LOOKAHEAD)[0]
