@@ -109,6 +109,10 @@ class ActionCodec:
         """Whether the offset dimensions are the offsets' rates (``EnvConfig.offset_mode``)."""
         self.offset_step = self.offset_scale * (policy_dt / config.offset_ramp_time)
         """Incremental offsets: the change per policy step at action +-1 (m, rad)."""
+        self.servo_step = config.offset_servo_gain * policy_dt
+        """Incremental offsets: the servo's change per policy step per metre of observed error (K dt)."""
+        self.servo_axes = np.array([i for i, ax in enumerate(task.motion_axes) if ax < 3], dtype=np.intp)
+        """Indices (into the offset slice) of the position axes the servo moves."""
         size = 2 * k + 1 + (4 if self.polishing else 0) if self.variable else k
         self.null_space = config.null_space_actions
         """Whether the null-space dimensions are appended (module docstring)."""
@@ -256,13 +260,17 @@ class ActionCodec:
         command.posture_offsets = np.zeros(6)
         command.posture_gain = 0.0
 
-    def decode(self, a: np.ndarray, command: HeldCommand) -> None:
-        """Decode a prepared action into ``command`` and the controller's gains."""
+    def decode(self, a: np.ndarray, command: HeldCommand, position_error: np.ndarray | None = None) -> None:
+        """Decode a prepared action into ``command`` and the controller's gains; with the offset
+        servo, ``position_error`` (m, x y z) is the error it acts on."""
         task = self.task
         k = self.n_offsets
         axes = self.motion_axes
         if self.incremental:  # the held offsets integrate the rate, within +-max offset
             held = command.offsets[axes] + a[:k] * self.offset_step
+            if self.servo_step > 0.0 and position_error is not None:
+                servo_axes = self.servo_axes
+                held[servo_axes] -= self.servo_step * position_error[axes[servo_axes]]
             command.offsets = np.zeros(6)
             command.offsets[axes] = np.minimum(np.maximum(held, -self.offset_scale), self.offset_scale)
         else:

@@ -88,6 +88,13 @@ class EnvConfig:
     offset_ramp_time: float = 1.0
     """``incremental`` offsets: the time (s, 0.02..60) an action of +-1 takes to move an
     offset from 0 to its maximum."""
+    offset_servo_gain: float = 0.0
+    """``incremental`` offsets (beyond the thesis): each policy step also moves the held
+    position offsets by -K e dt, K this gain (1/s, 0..200), e the observed position error and dt
+    the policy step; an integral action on the OSC's set-point, which removes the slowly varying
+    error of any plant without a model of it. The actions are then residuals on that servo. It
+    needs ``observation_reference_time="measurement"`` (e is then the scored error); 0 (the
+    default) leaves it off."""
     stiffness_range: tuple[float, float] = (25.0, 2500.0)
     """(k_min, k_max) of the log-scaled stiffness action (1/s^2), 0 < k_min < k_max <= 1e5."""
     damping_ratio_range: tuple[float, float] = (0.3, 2.0)
@@ -224,6 +231,12 @@ class EnvConfig:
         _choice("offset_mode", self.offset_mode, OFFSET_MODES)
         _choice("observation_reference_time", self.observation_reference_time, REFERENCE_TIMES)
         _number("offset_ramp_time", self.offset_ramp_time, low=0.02, high=60.0)
+        _number("offset_servo_gain", self.offset_servo_gain, low=0.0, high=200.0)
+        if self.offset_servo_gain > 0 and (self.offset_mode != "incremental" or self.observation_reference_time != "measurement"):
+            raise ConfigError(
+                "offset_servo_gain > 0 needs offset_mode='incremental' and observation_reference_time='measurement', "
+                f"got offset_mode={self.offset_mode!r}, observation_reference_time={self.observation_reference_time!r}"
+            )
         _choice("physics_loop", self.physics_loop, PHYSICS_LOOPS)
         _choice("model_dynamics", self.model_dynamics, MODEL_DYNAMICS)
         _choice("approach_damping_axes", self.approach_damping_axes, DAMPING_AXES)

@@ -40,6 +40,9 @@ from js10_env.rendering import SceneRenderer
 from js10_env.tasks import TASKS, Task
 from js10_env.trace import TraceRecorder
 
+_OBS_ERROR = slice(*OBS_LAYOUT["position_error_dm"])
+"""The observed position error (dm), which the offset servo acts on."""
+
 __all__ = ["JS10Env", "OBS_LAYOUT", "OBS_SIZE", "NEAR_GAP_SCALE", "LinkSegment", "link_segments"]
 
 INSTABILITY_PENALTY = -10.0
@@ -179,7 +182,8 @@ class JS10Env(gym.Env):
         if self.physics.state is None:
             raise RuntimeError("call reset() before step()")
         prepared = self.actions.prepare(action)
-        self.actions.decode(prepared, self.command)
+        servo_error = self._last_obs[_OBS_ERROR] * 0.1 if self.actions.servo_step > 0.0 else None  # dm -> m
+        self.actions.decode(prepared, self.command, servo_error)
         task = self.task
         batch, terminated = self.physics.run(self.command, self.np_random)
         self.terminated_reason = self.physics.terminated_reason

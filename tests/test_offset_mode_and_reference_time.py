@@ -114,6 +114,47 @@ def test_measurement_time_reference_gives_the_scored_error(env_id: str) -> None:
     assert np.linalg.norm(velocity[0]) * dt > 5e-5  # the circle moves: the shift is not vacuous
 
 
+def test_offset_servo_moves_the_held_offset_against_the_observed_error() -> None:
+    """offset_servo_gain K: with zero actions, held_k = held_(k-1) - K dt e_(k-1), e the observed
+    error (the previous observation's, in dm), and the episode is the thesis controller's until
+    the first step's error moves the offset."""
+    gain, dt = 30.0, 0.02
+    kwargs = {"offset_mode": "incremental", "observation_reference_time": "measurement", "observation_extras": ("set_point_offset_mm",)}
+    env = gym.make("JS10/FreeMotion-v1", offset_servo_gain=gain, residual_base={"kp": 2500.0}, **kwargs)
+    lo, hi = env.unwrapped.observation_layout["set_point_offset_mm"]
+    obs, _ = env.reset(seed=4)
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    held = np.zeros(3)
+    moved = 0.0
+    for _ in range(30):
+        error_m = obs[ERR] / 10.0
+        held = held - gain * dt * error_m
+        obs, *_ = env.step(zero)
+        np.testing.assert_allclose(env.unwrapped.command.offsets[:3], held, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(obs[lo:hi] / 1e3, held, rtol=1e-12, atol=1e-15)  # within the extra's +-10 mm here
+        moved = max(moved, float(np.abs(held).max()))
+    assert moved > 1e-5  # the nominal plant's error moved it by more than 10 um
+
+
+def test_offset_servo_cancels_a_steady_error_that_the_thesis_controller_keeps() -> None:
+    """On the nominal plant (friction, damping, payload the model lacks) the servo's integral
+    action leaves a smaller error than the thesis action over the second half of the episode."""
+    common = {"plant": "nominal", "residual_base": {"kp": 2500.0}, "offset_mode": "incremental", "record_trace": True}
+    common["observation_reference_time"] = "measurement"
+    rms = {}
+    for gain in (0.0, 30.0):
+        env = gym.make("JS10/FreeMotion-v1", offset_servo_gain=gain, **common)
+        env.reset(seed=6)
+        zero = np.zeros(env.action_space.shape, dtype=np.float32)
+        for _ in range(250):
+            *_, terminated, truncated, _ = env.step(zero)
+            if terminated or truncated:
+                break
+        error = np.asarray(env.unwrapped.trace["position_error_mm"])
+        rms[gain] = float(np.sqrt(np.mean(error[len(error) // 2 :] ** 2)))
+    assert rms[30.0] < 0.25 * rms[0.0]
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -121,6 +162,10 @@ def test_measurement_time_reference_gives_the_scored_error(env_id: str) -> None:
         ({"offset_ramp_time": 0.0}, "offset_ramp_time"),
         ({"offset_ramp_time": 100.0}, "offset_ramp_time"),
         ({"observation_reference_time": "now"}, "observation_reference_time"),
+        ({"offset_servo_gain": -1.0}, "offset_servo_gain"),
+        ({"offset_servo_gain": 500.0}, "offset_servo_gain"),
+        ({"offset_servo_gain": 30.0, "offset_mode": "incremental"}, "observation_reference_time='measurement'"),
+        ({"offset_servo_gain": 30.0, "observation_reference_time": "measurement"}, "offset_mode='incremental'"),
     ],
 )
 def test_bad_offset_and_reference_time_options_are_refused(kwargs: dict, match: str) -> None:

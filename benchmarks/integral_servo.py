@@ -1,0 +1,81 @@
+"""The integral servo on the set-point alone: the reference point for what the learned -v1
+policies add on FreeMotion and ObstacleCircling.
+
+The servo is not a thesis law. It is ``offset_servo_gain`` (js10_env/config.py) at a zero
+residual action. The run uses the id's env kwargs from ``agents/hyperparams/ppo.yml``, with
+incremental offsets and the observed error at the measured state's time. Each policy step the
+servo moves the held set-point offset by -K e dt, and every other dimension stays at the thesis
+action (the residual base). K = 0 is the thesis controller itself. The table gives the position
+RMSE (and, on ObstacleCircling, the smallest clearance) on the bench's splits and evaluation
+seeds for each gain.
+
+Run: python benchmarks/integral_servo.py [--env JS10/FreeMotion-v1] [--gains 0 30 60] [--episodes 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+from typing import Any
+
+import numpy as np
+
+from agents.train import load_hyperparams
+from js10_env.evaluation import DEFAULT_SEED, evaluate_split
+
+
+class ZeroResidual:
+    """The residual base's own action: zeros of the env's action size."""
+
+    def __init__(self, size: int, name: str) -> None:
+        self.size, self.name = size, name
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        return np.zeros(self.size, dtype=np.float32), state
+
+
+def servo_kwargs(env_id: str, gain: float) -> dict[str, Any]:
+    """The id's ppo.yml env kwargs with incremental offsets, the measured-time reference and the servo at ``gain``."""
+    kwargs = dict(load_hyperparams(env_id, "ppo").get("env_kwargs") or {})
+    if kwargs.get("residual_base") is None:
+        raise SystemExit(f"{env_id}: its ppo.yml entry has no residual_base, so a zero action is not the thesis action")
+    return {**kwargs, "offset_mode": "incremental", "observation_reference_time": "measurement", "offset_servo_gain": gain}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--env", default="JS10/FreeMotion-v1", help="a -v1 id whose ppo.yml entry has a residual base")
+    parser.add_argument("--gains", type=float, nargs="+", default=[0.0, 30.0, 60.0], help="servo gains K (1/s); 0 is the thesis action")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="the bench's evaluation seeds by default")
+    parser.add_argument("--splits", nargs="+", default=["nominal", "randomized", "ood"])
+    args = parser.parse_args()
+    warnings.filterwarnings("ignore")
+    import gymnasium as gym
+
+    import js10_env  # noqa: F401 - registers the ids
+
+    obstacle = "ObstacleCircling" in args.env
+    print(f"{args.env}: {args.episodes} episodes from seed {args.seed}; position RMSE in mm" + (", smallest clearance in mm" if obstacle else ""))
+    print("| split | plant | " + " | ".join(f"K = {k:g} 1/s" for k in args.gains) + " |")
+    print("|---|---|" + "---:|" * len(args.gains))
+    rows: dict[tuple[str, str], list[str]] = {}
+    for gain in args.gains:
+        kwargs = servo_kwargs(args.env, gain)
+        size = gym.make(args.env, **kwargs).action_space.shape[0]
+        policy = ZeroResidual(size, f"integral servo K={gain:g}")
+        for split in args.splits:
+            for record in evaluate_split(args.env, policy, split, episodes=args.episodes, seed=args.seed, env_kwargs=kwargs):
+                m = record.metrics
+                cell = f"{m['position_rmse_mm']['mean']:.4f}"
+                if obstacle:
+                    cell += f", {m['min_clearance_mm']['mean']:.1f}"
+                if m["terminated"]["mean"] > 0:
+                    cell += f" ({m['terminated']['mean']:.0%} ended early)"
+                rows.setdefault((split, record.plant or ""), []).append(cell)
+    for (split, plant), cells in rows.items():
+        print(f"| {split} | {plant} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
