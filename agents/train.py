@@ -42,6 +42,9 @@ Warm start (``--init-from MODEL.zip``): a new run, with the YAML's hyperparamete
 starts from the weights (and optimizer state) of a saved model of the same algorithm, network and
 observation and action shapes, trained on any env id: a ``-v0`` policy, say, fine-tuned on the
 ``-v1`` plants. config.yml records ``initialized_from``; the equivalent command has the flag.
+A source without observation extras also starts a run with them: the extras' input weights
+start at zero, so the new policy acts as the source did until training moves them
+(config.yml's ``initialized_observation_added`` says how many values were added).
 The checkpoint is checked first (:func:`js10_env.policy_files.check_policy_file`: intact, an SB3
 model, trained on ``--env``).
 
@@ -740,20 +743,61 @@ def check_init_from(path: str | Path, algo: str) -> Path:
     return init_path
 
 
-def _load_initial_weights(model: Any, init_path: Path, device: str) -> None:
+def _load_initial_weights(model: Any, init_path: Path, device: str) -> int:
     """Copy the policy (and its optimizer state) of ``init_path`` into the fresh ``model``: the
-    same observation and action shapes and network, or TrainConfigError saying what differs."""
+    same observation and action shapes and network, or TrainConfigError saying what differs.
+
+    One mismatch is bridged: a source observed the 53 values without extras and the new env
+    appends observation extras after them (``js10_env.observation``). The layers that read the
+    observation get zero weights for the extras (:func:`_widened_state_dict`), so the new policy
+    starts as the source's to the bit; the optimizer starts fresh. Returns how many observation
+    values were added (0 for an exact fit)."""
+    from js10_env.observation import OBS_SIZE
     from js10_env.policy_files import _space_shape
 
     data = _zip_data(init_path)
+    added = 0
     for key, space in (("observation_space", model.observation_space), ("action_space", model.action_space)):
         shape = _space_shape(data.get(key))
-        if shape is not None and tuple(shape) != tuple(space.shape):
-            raise TrainConfigError(f"--init-from: {init_path.name} has an {key.split('_')[0]} shape {tuple(shape)}, the env {tuple(space.shape)}")
+        if shape is None or tuple(shape) == tuple(space.shape):
+            continue
+        if key == "observation_space" and tuple(shape) == (OBS_SIZE,) and len(space.shape) == 1 and space.shape[0] > OBS_SIZE:
+            added = int(space.shape[0]) - OBS_SIZE
+            continue
+        raise TrainConfigError(f"--init-from: {init_path.name} has an {key.split('_')[0]} shape {tuple(shape)}, the env {tuple(space.shape)}")
     try:
-        model.set_parameters(str(init_path), exact_match=True, device=device)
+        if added:
+            model.policy.load_state_dict(_widened_state_dict(init_path, model.policy.state_dict(), OBS_SIZE))
+        else:
+            model.set_parameters(str(init_path), exact_match=True, device=device)
     except (RuntimeError, ValueError, KeyError) as exc:
         raise TrainConfigError(f"--init-from: {init_path.name}'s network does not fit this run's policy (policy_kwargs differ?): {exc}") from None
+    return added
+
+
+def _widened_state_dict(init_path: Path, target: dict[str, Any], source_obs: int) -> dict[str, Any]:
+    """The source's policy tensors in the shapes of ``target`` (the new policy's state dict): a
+    weight that reads ``source_obs`` inputs where the target reads more gets zero columns for the
+    extra inputs, which come last; every other tensor must fit as it is (else ValueError)."""
+    import torch
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    _, params, _ = load_from_zip_file(str(init_path), device="cpu", load_data=False)
+    source = params["policy"]
+    if source.keys() != target.keys():
+        raise ValueError(f"the policy tensors differ: {sorted(set(source) ^ set(target))}")
+    widened: dict[str, Any] = {}
+    for name, want in target.items():
+        have = source[name]
+        if have.shape == want.shape:
+            widened[name] = have.clone()
+        elif have.dim() == 2 and want.dim() == 2 and have.shape[0] == want.shape[0] and have.shape[1] == source_obs < want.shape[1]:
+            padded = torch.zeros(want.shape, dtype=have.dtype)
+            padded[:, :source_obs] = have
+            widened[name] = padded
+        else:
+            raise ValueError(f"{name}: shape {tuple(have.shape)} against {tuple(want.shape)}")
+    return widened
 
 
 def detect_algo(path: str | Path) -> str | None:
@@ -950,13 +994,14 @@ def train(
 
         train_env = make_envs(env_id, n_envs, seed, merged_env_kwargs, vec)
         replay_buffer: Path | None = None
+        widened_observation = 0
         if resume_path is None:
             try:
                 model = cls(policy, train_env, seed=seed, device=device, verbose=verbose, **model_kwargs)
             except (TypeError, ValueError, AssertionError, KeyError) as exc:
                 raise TrainConfigError(f"--hyperparams: {algo} rejects the resolved hyperparameters {resolved}: {exc!r}") from None
             if init_path is not None:
-                _load_initial_weights(model, init_path, device)
+                widened_observation = _load_initial_weights(model, init_path, device)
         else:
             model = cls.load(resume_path, env=train_env, device=device)
             model.set_random_seed(seed)
@@ -991,6 +1036,7 @@ def train(
             "checkpoint_freq": checkpoint_freq,
             "resumed_from": str(resume_path) if resume_path is not None else None,
             "initialized_from": str(init_path) if init_path is not None else None,
+            "initialized_observation_added": widened_observation,
             "run_dir": str(run_dir),
             "started_at": datetime.now().isoformat(timespec="seconds"),
             "host": platform.node(),

@@ -12,6 +12,7 @@ import functools
 import shutil
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
@@ -282,7 +283,7 @@ def test_init_from_starts_a_new_run_from_another_ids_weights(tmp_path: Path) -> 
     source = only_run_dir(tmp_path / "src", "ppo") / "final_model.zip"
     frozen = [*small, "learning_rate=0.0"]
     v1 = ["--env", "JS10/FreeMotion-v1", "--algo", "ppo", "--n-envs", "1", "--timesteps", "64", "--eval-freq", "0", *QUIET[:3]]
-    v1 += ["--env-kwargs", "observation_extras=[]"]  # the YAML's -v1 extras would give 66 observations against the source's 53
+    v1 += ["--env-kwargs", "observation_extras=[]"]  # the YAML's -v1 extras would widen the source's 53 observations
     assert run_train([*v1, "--run-root", str(tmp_path / "init"), "--init-from", str(source), *frozen]) == 0
     run_dir = next((tmp_path / "init" / "FreeMotion-v1").glob("ppo_seed0_*"))
     want, got = _policy_tensors(source), _policy_tensors(run_dir / "final_model.zip")
@@ -292,6 +293,33 @@ def test_init_from_starts_a_new_run_from_another_ids_weights(tmp_path: Path) -> 
     assert run_train([*v1, "--run-root", str(tmp_path / "fresh"), *frozen]) == 0
     fresh = _policy_tensors(next((tmp_path / "fresh" / "FreeMotion-v1").glob("ppo_seed0_*")) / "final_model.zip")
     assert not all(np.array_equal(want[k], fresh[k]) for k in want)
+
+
+def test_init_from_widens_a_source_without_extras_to_a_run_with_them(tmp_path: Path) -> None:
+    """A 53-observation source starts a run with the -v1 YAML's observation extras: at learning rate 0
+    the new policy's weights on the 53 values are the source's, its weights on the extras are zero, and so
+    it acts as the source does on the 53 values whatever the extras hold (checked with the source model)."""
+    small = ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])"]
+    argv = ["--env", ENV, "--algo", "ppo", "--n-envs", "1", "--timesteps", "64", "--run-root", str(tmp_path / "src"), "--eval-freq", "0", *small]
+    assert run_train(argv + QUIET[:3]) == 0
+    source_path = only_run_dir(tmp_path / "src", "ppo") / "final_model.zip"
+    v1 = ["--env", "JS10/FreeMotion-v1", "--algo", "ppo", "--n-envs", "1", "--timesteps", "64", "--eval-freq", "0", *QUIET[:3]]
+    assert run_train([*v1, "--run-root", str(tmp_path / "init"), "--init-from", str(source_path), *small, "learning_rate=0.0"]) == 0
+    run_dir = next((tmp_path / "init" / "FreeMotion-v1").glob("ppo_seed0_*"))
+    env = gym.make("JS10/FreeMotion-v1", **read_config(run_dir)["env_kwargs"])
+    size = env.observation_space.shape[0]
+    env.close()
+    assert size > 53 and read_config(run_dir)["initialized_observation_added"] == size - 53
+    source, widened = load_model(source_path), load_model(run_dir / "final_model.zip")
+    assert widened.observation_space.shape == (size,)
+    first = widened.policy.state_dict()["mlp_extractor.policy_net.0.weight"].cpu().numpy()
+    assert np.array_equal(first[:, :53], source.policy.state_dict()["mlp_extractor.policy_net.0.weight"].cpu().numpy())
+    assert not first[:, 53:].any()
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1.0, 1.0, (8, size)).astype(np.float32)
+    want, _ = source.predict(obs[:, :53], deterministic=True)
+    got, _ = widened.predict(obs, deterministic=True)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
 
 
 def test_init_from_refuses_what_cannot_fit(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
