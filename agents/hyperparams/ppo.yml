@@ -107,13 +107,22 @@ JS10/Polishing-v0: &ppo-polishing
 # consequences: trained on the v0 settings without them, the policies kept a memorised friction offset (0.61 mm
 # RMSE on the exact plant, against 0.0097 mm for the thesis controller). 200k steps (the pilot, seed 0, had
 # reached 0.052 mm nominal and 0.153 mm exact by then; ~10 min per seed with --vec native beside another run).
+# Since 2026-12-19: the residual is on the thesis action plus an integral servo on the set-point
+# (offset_servo_gain 30 1/s, incremental offsets at +-10 mm/s per unit residual), with the observed error at the
+# measured state's time (observation_reference_time; the default observes a 0.29 mm lead along the path that no
+# plant has) and the held offset in the observation. Pilots (seed 0, 200k steps, exact / nominal, mm): the
+# 2026-12-18 settings with the measured-time reference 0.142 / 0.062; incremental offsets without the servo
+# 0.064 / 0.065; with the servo 0.037 / 0.061 (the servo alone: 0.0012 / 0.077, benchmarks/integral_servo.py).
 JS10/FreeMotion-v1:
   <<: *ppo-defaults
   n_timesteps: 200000
   env_kwargs:
     residual_base: {kp: 2500.0}
-    residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]
-    observation_extras: [position_error_mm, position_error_integral, previous_action]
+    residual_scale: [0.5, 0.5, 0.5, 0, 0, 0, 0.25]
+    offset_mode: incremental
+    offset_servo_gain: 30.0
+    observation_reference_time: measurement
+    observation_extras: [position_error_mm, position_error_integral, set_point_offset_mm, previous_action]
 
 JS10/SingularApproach-v1:
   <<: *ppo-singular
@@ -135,12 +144,18 @@ JS10/ObstacleCircling-v1:
   # 500_000.., against 75 mm and 0.69 mm for obstacle-on-thesis-psps); the log k_o action then spans
   # 1.3e-2..1.3e-1. Before: k_o 1e-2, gain 200.
   # Since 2026-12-18: with the observation extras of FreeMotion-v1 (there: why); the previous action has 17 values here.
+  # Since 2026-12-19: the integral servo, incremental offsets and the measured-time reference of FreeMotion-v1
+  # (there: why). Pilot (seed 0, 150k steps): exact 0.040 mm, nominal 0.081 mm at 88.1 mm clearance (the
+  # 2026-12-18 settings: 0.140 and 0.069 mm; the servo alone 0.0026 and 0.094 mm).
   env_kwargs:
     obstacle_gain: 4.0e-2
     joint_limit_gain: 400.0
     residual_base: {kp: 2500.0}
-    residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25, 0.5, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0]
-    observation_extras: [position_error_mm, position_error_integral, previous_action]
+    residual_scale: [0.5, 0.5, 0.5, 0, 0, 0, 0.25, 0.5, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0]
+    offset_mode: incremental
+    offset_servo_gain: 30.0
+    observation_reference_time: measurement
+    observation_extras: [position_error_mm, position_error_integral, set_point_offset_mm, previous_action]
 
 # Since 2026-12-19: fine-tuned from the -v0 policies (js10 train ... --init-from agents/policies/Polishing/ppo_seed<S>.zip,
 # seed S from -v0 seed S), 150k steps, rollouts of 8192 samples (n_steps 4096 x 2 envs), batch 256, 5 epochs and the
