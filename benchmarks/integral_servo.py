@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.train import load_hyperparams
+from js10_env.agents.train import load_hyperparams
 from js10_env.evaluation import DEFAULT_SEED, evaluate_split
 
 

@@ -37,7 +37,8 @@ def episode(spec: str, seed: int) -> dict[str, np.ndarray]:
         action, _ = policy.predict(obs, deterministic=True)
         obs, _, terminated, truncated, _ = env.step(action)
         c = u.command
-        error = float(np.linalg.norm(u.state.position - u.task.reference(u.time)[0]))
+        # the measured state is the last control step's, one physics step before the policy step's end
+        error = float(np.linalg.norm(u.state.position - u.task.reference(u.time - u.physics_dt)[0]))
         offsets = np.abs(np.asarray(c.posture_offsets))
         held = [c.obstacle_gain, c.obstacle_influence, c.joint_limit_gain, c.posture_gain, float(offsets.max())]
         rows.append([u.time, 1e3 * u.last_clearance, 1e3 * error, *held])
