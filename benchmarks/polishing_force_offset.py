@@ -5,6 +5,9 @@ in contact after the first ``--skip`` of them (the impact's transient): the mean
 deviation of the measured normal force (the step's mean, N) and of the decoded force set-point
 offset (N), and the episode's ``force_rmse_N``. A memorised offset shows as a mean force off the
 set-point (5 N); a learned force feedback as an offset that moves from step to step with the force.
+The last two columns are the share of the offset's and of the force's variance below 2 Hz (from
+each episode's spectrum, pooled): a slow drift has most of it there, a chatter between the policy
+and the force loop (which a low-pass filter on the action would remove) little.
 
 Run: python benchmarks/polishing_force_offset.py [--policies shipped:Polishing-v1/ppo_seed0 baseline:polishing-eq4.19]
      [--plants exact nominal] [--episodes 3]
@@ -44,6 +47,17 @@ def contact_steps(spec: str, plant: str, seed: int) -> tuple[np.ndarray, float]:
     return steps[steps[:, 0] > threshold], float(info["episode_metrics"]["force_rmse_N"])
 
 
+def slow_share(signals: list[np.ndarray], dt: float = 0.02, cutoff_hz: float = 2.0) -> float:
+    """The share of the signals' variance (pooled power spectra, each signal's mean removed) below ``cutoff_hz``."""
+    slow = total = 0.0
+    for x in signals:
+        power = np.abs(np.fft.rfft(x - x.mean())) ** 2
+        freq = np.fft.rfftfreq(len(x), dt)
+        slow += float(power[freq < cutoff_hz].sum())
+        total += float(power.sum())
+    return slow / total if total > 0 else float("nan")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--policies", nargs="+", default=["shipped:Polishing-v1/ppo_seed0", "baseline:polishing-eq4.19"])
@@ -52,8 +66,8 @@ def main() -> None:
     parser.add_argument("--skip", type=int, default=25, help="contact steps left out after first contact (default 25: 0.5 s)")
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=DeprecationWarning)
-    print("| policy | plant | force RMSE (N) | mean force (N) | force std (N) | mean offset (N) | offset std (N) |")
-    print("|---|---|---:|---:|---:|---:|---:|")
+    print("| policy | plant | force RMSE (N) | mean force (N) | force std (N) | mean offset (N) | offset std (N) | offset < 2 Hz | force < 2 Hz |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for spec in args.policies:
         for plant in args.plants:
             held, rmses = [], []

@@ -47,6 +47,35 @@ from js10_env.errors import ConfigError, InputError
 _EYE3 = np.eye(3)  # the Polishing force target's task frame (never written)
 N_NULL_SPACE = 10
 """Null-space dimensions: log k_o, log f(X_o), log joint-limit gain, 6 posture offsets, posture gain."""
+FORCE_SERVO_CONTACT_GAP = 0.0005
+"""The force servo's contact test (m): the measured tool position within this of the known
+workpiece surface (the controller's kinematics, as eq. 4.19's eps). The F/T reading cannot tell
+contact: while the tool accelerates in free space, the inertia below the sensor reads forces of
+the set-point's order and more."""
+FORCE_SERVO_DELAY = 0.2
+"""How long (s) the contact test must hold before the force servo acts: the impact's window of the
+metrics (``Polishing.impact_window``), so that the impact's peak is not integrated."""
+
+
+class ForceServoGate:
+    """When the force servo acts: once the measured gap has stayed under
+    :data:`FORCE_SERVO_CONTACT_GAP` for :data:`FORCE_SERVO_DELAY` (a gap above it restarts the wait)."""
+
+    def __init__(self) -> None:
+        self.since = math.inf
+        """The time the gap last fell under the contact gap (inf: not in contact)."""
+
+    def reset(self) -> None:
+        self.since = math.inf
+
+    def update(self, gap: float, time: float) -> bool:
+        """Whether the servo acts at ``time`` (s), the measured gap being ``gap`` (m)."""
+        if not gap < FORCE_SERVO_CONTACT_GAP:
+            self.since = math.inf
+            return False
+        if math.isinf(self.since):
+            self.since = time
+        return time - self.since >= FORCE_SERVO_DELAY - 1e-9
 
 
 @dataclass
@@ -59,6 +88,8 @@ class HeldCommand:
     """The orientation set-point (the task's rotation turned by the rotational offsets)."""
     force_offset: float = 0.0
     """Force set-point offset (N, Polishing)."""
+    force_servo: float = 0.0
+    """The force servo's held offset (N, Polishing; ``EnvConfig.force_servo_gain``), added to ``force_offset``."""
     kd_approach: float = 0.0
     """Kd of eq. 4.19's approach damping (1/s)."""
     kd_contact: float = 0.0
@@ -113,6 +144,8 @@ class ActionCodec:
         """Incremental offsets: the servo's change per policy step per metre of observed error (K dt)."""
         self.servo_axes = np.array([i for i, ax in enumerate(task.motion_axes) if ax < 3], dtype=np.intp)
         """Indices (into the offset slice) of the position axes the servo moves."""
+        self.force_servo_step = config.force_servo_gain * policy_dt
+        """The force servo's change per policy step per N of force error (K_f dt; 0: off)."""
         size = 2 * k + 1 + (4 if self.polishing else 0) if self.variable else k
         self.null_space = config.null_space_actions
         """Whether the null-space dimensions are appended (module docstring)."""
@@ -251,7 +284,7 @@ class ActionCodec:
         task = self.task
         command.offsets = np.zeros(6)
         command.target_rotation = task.rotation
-        command.force_offset = command.kd_approach = command.kd_contact = 0.0
+        command.force_offset = command.kd_approach = command.kd_contact = command.force_servo = 0.0
         command.threshold = self.approach_threshold
         if self.polishing:
             command.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, task.force_setpoint, 0.0, 0.0, 0.0]))
@@ -260,9 +293,10 @@ class ActionCodec:
         command.posture_offsets = np.zeros(6)
         command.posture_gain = 0.0
 
-    def decode(self, a: np.ndarray, command: HeldCommand, position_error: np.ndarray | None = None) -> None:
+    def decode(self, a: np.ndarray, command: HeldCommand, position_error: np.ndarray | None = None, force_error: float | None = None) -> None:
         """Decode a prepared action into ``command`` and the controller's gains; with the offset
-        servo, ``position_error`` (m, x y z) is the error it acts on."""
+        servo, ``position_error`` (m, x y z) is the error it acts on; with the force servo,
+        ``force_error`` (N, F - F_d; None while it waits for contact) is the error it acts on."""
         task = self.task
         k = self.n_offsets
         axes = self.motion_axes
@@ -294,6 +328,11 @@ class ActionCodec:
                 command.threshold = math.exp(tlo + (float(a[2 * k + 4]) + 1.0) * 0.5 * (thi - tlo))
         if self.polishing:
             fz = task.force_setpoint + command.force_offset
+            if self.force_servo_step > 0.0:
+                if force_error is not None:
+                    held = command.force_servo - self.force_servo_step * force_error
+                    command.force_servo = min(max(held, -self.max_force_offset), self.max_force_offset)
+                fz += command.force_servo
             command.force_target = ForceTarget(_EYE3, (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
         if self.null_space:
             j = self.null_start

@@ -116,6 +116,13 @@ class EnvConfig:
     ``approach_threshold``, within (0, 1]."""
     max_force_offset: float = 4.0
     """Force set-point offset (N) at action +-1 (Polishing)."""
+    force_servo_gain: float = 0.0
+    """Polishing (beyond the thesis): an integral servo on the force set-point, K_f in 1/s
+    (0..100; 0, the default, leaves it off). Once the tool has held contact for
+    ``FORCE_SERVO_DELAY`` (the measured gap to the known workpiece under
+    ``FORCE_SERVO_CONTACT_GAP``, js10_env/actions.py), each policy step moves a held force
+    offset by -K_f (F - F_d) dt, F the F/T reading's normal force and F_d the set-point, within
+    +-``max_force_offset``; it adds to the force offset action, which is then a residual on it."""
     osc: OSCConfig | dict[str, Any] | None = None
     """Base OSC configuration (the task sets the task axes): an :class:`OSCConfig` or a dict of
     its fields, e.g. ``{"null_space_dissipation": 0.0}``."""
@@ -237,6 +244,9 @@ class EnvConfig:
                 "offset_servo_gain > 0 needs offset_mode='incremental' and observation_reference_time='measurement', "
                 f"got offset_mode={self.offset_mode!r}, observation_reference_time={self.observation_reference_time!r}"
             )
+        _number("force_servo_gain", self.force_servo_gain, low=0.0, high=100.0)
+        if self.force_servo_gain > 0 and self.task != "Polishing":
+            raise ConfigError(f"force_servo_gain > 0 acts on the force set-point: it needs task 'Polishing', got task {self.task!r}")
         _choice("physics_loop", self.physics_loop, PHYSICS_LOOPS)
         _choice("model_dynamics", self.model_dynamics, MODEL_DYNAMICS)
         _choice("approach_damping_axes", self.approach_damping_axes, DAMPING_AXES)

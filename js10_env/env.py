@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 from js10_env import _numba_cache
-from js10_env.actions import ActionCodec, HeldCommand
+from js10_env.actions import ActionCodec, ForceServoGate, HeldCommand
 from js10_env.arm import ArmSpec
 from js10_env.config import RENDER_MODES, EnvConfig
 from js10_env.control.osc import OperationalSpaceController
@@ -83,6 +83,7 @@ class JS10Env(gym.Env):
         self.controller = OperationalSpaceController(replace(self.base_osc, task_axes=self.task.task_axes))
         self.nominal_kp = np.broadcast_to(np.asarray(self.base_osc.kp, dtype=float), (6,)).copy()
         self.actions = ActionCodec(cfg, self.task, self.nominal_kp, self.controller, policy_dt=self.dt)
+        self.force_servo_gate = ForceServoGate()
         self.action_space = self.actions.space
         self.max_steps = int(round(self.task.duration / self.dt))
         self.references = ReferenceTable(
@@ -154,6 +155,7 @@ class JS10Env(gym.Env):
         self.physics.reset(q0)
         self.references.tabulate()
         self.actions.reset(self.command)
+        self.force_servo_gate.reset()
         self.last_clearance = self.physics.clearance() if self.obstacle_potential is not None else math.inf
         task.reset_metrics()
         self.terminated_reason = ""
@@ -178,12 +180,19 @@ class JS10Env(gym.Env):
         if self._mocap_workpiece >= 0 or self._mocap_obstacle >= 0:
             self.plant.forward()
 
+    def _force_servo_error(self) -> float | None:
+        """The force servo's error, F - F_d (N) from the latest F/T reading, once its gate opens
+        (:class:`~js10_env.actions.ForceServoGate`, on the measured gap); None before, or without the servo."""
+        if self.actions.force_servo_step <= 0.0 or not self.force_servo_gate.update(self.task.task_distance(self), self.time):
+            return None
+        return float(self.physics.ft_reading[2]) - self.task.force_setpoint  # type: ignore[attr-defined]
+
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.physics.state is None:
             raise RuntimeError("call reset() before step()")
         prepared = self.actions.prepare(action)
         servo_error = self._last_obs[_OBS_ERROR] * 0.1 if self.actions.servo_step > 0.0 else None  # dm -> m
-        self.actions.decode(prepared, self.command, servo_error)
+        self.actions.decode(prepared, self.command, servo_error, self._force_servo_error())
         task = self.task
         batch, terminated = self.physics.run(self.command, self.np_random)
         self.terminated_reason = self.physics.terminated_reason

@@ -1,0 +1,52 @@
+"""The integral servo on Polishing's force set-point (``force_servo_gain``), under a policy: by
+default the tuned eq. 4.19 baseline (``baseline:polishing-eq4.19``), or any policy spec (a
+shipped policy run with the servo it was not trained with, say).
+
+The servo is not a thesis law. From 0.2 s after contact (js10_env/actions.py,
+``ForceServoGate``) each policy step moves a held force offset by -K_f (F - F_d) dt, F the F/T
+reading's normal force. K_f = 0 is the policy as it is. The table gives the force RMSE (N) and,
+after the slash, the impact peak (N) per split and plant, on the bench's evaluation seeds.
+
+Run: python benchmarks/force_servo.py [--policy baseline:polishing-eq4.19] [--gains 0 20 40] [--episodes 10]
+     [--splits nominal randomized ood]
+"""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+
+from js10_env.evaluation import DEFAULT_SEED, evaluate_split, resolve_policy
+
+ENV_ID = "JS10/Polishing-v1"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--policy", default="baseline:polishing-eq4.19", help="a policy spec for Polishing-v1 (js10 list)")
+    parser.add_argument("--gains", type=float, nargs="+", default=[0.0, 20.0, 40.0], help="force servo gains K_f (1/s); 0 is the policy as it is")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="the bench's evaluation seeds by default")
+    parser.add_argument("--splits", nargs="+", default=["nominal", "randomized", "ood"])
+    args = parser.parse_args()
+    warnings.filterwarnings("ignore")
+    base_kwargs = resolve_policy(args.policy, ENV_ID).env_kwargs
+    print(f"{args.policy} on {ENV_ID}: {args.episodes} episodes from seed {args.seed}; force RMSE (N) / impact peak (N)")
+    print("| split | plant | " + " | ".join(f"K_f = {k:g} 1/s" for k in args.gains) + " |")
+    print("|---|---|" + "---:|" * len(args.gains))
+    rows: dict[tuple[str, str], list[str]] = {}
+    for gain in args.gains:
+        kwargs = {**base_kwargs, "force_servo_gain": gain}
+        for split in args.splits:
+            for record in evaluate_split(ENV_ID, args.policy, split, episodes=args.episodes, seed=args.seed, env_kwargs=kwargs):
+                m = record.metrics
+                cell = f"{m['force_rmse_N']['mean']:.3f} / {m['impact_peak_N']['mean']:.1f}"
+                if m["terminated"]["mean"] > 0:
+                    cell += f" ({m['terminated']['mean']:.0%} ended early)"
+                rows.setdefault((split, record.plant or ""), []).append(cell)
+    for (split, plant), cells in rows.items():
+        print(f"| {split} | {plant} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
