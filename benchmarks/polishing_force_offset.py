@@ -77,7 +77,9 @@ def main() -> None:
                 rmses.append(rmse)
             steps = np.concatenate(held)
             force, offset = steps[:, 0], steps[:, 1]
-            print(f"| `{spec}` | {plant} | {np.mean(rmses):.3f} | {force.mean():.3f} | {force.std():.3f} | {offset.mean():+.3f} | {offset.std():.3f} |")
+            slow = f"{slow_share([h[:, 1] for h in held]):.2f} | {slow_share([h[:, 0] for h in held]):.2f}"
+            stats = f"{force.mean():.3f} | {force.std():.3f} | {offset.mean():+.3f} | {offset.std():.3f}"
+            print(f"| `{spec}` | {plant} | {np.mean(rmses):.3f} | {stats} | {slow} |")
 
 
 if __name__ == "__main__":

@@ -164,6 +164,11 @@ JS10/ObstacleCircling-v1:
 # smaller rate it stayed near it (21 N at 2.6 s, 0.57 N), with the observation extras too (19 N at 3.0 s, 0.55 N;
 # 17 N at 3.1 s with the approach-time term 5x): slower than the baseline every time. The -v0 policies themselves
 # score 16 N at 2.0 s and 0.31 N on the nominal plant and 31 N at 1.9 s and 0.74 N on the randomized split (seed 0).
+# Since 2026-12-19 (second change): with the integral servo on the force set-point (force_servo_gain 20 1/s, from 0.2 s
+# after contact). Under the policy shipped before (seed 0, not retrained; python benchmarks/force_servo.py --policy
+# shipped:Polishing-v1/ppo_seed0 --gains 0 20, run before it was replaced) it took the force RMSE from 0.344 to 0.079 N
+# on the exact plant, 0.320 to 0.195 nominal, 0.643 to 0.240 randomized and 13.6 to 9.7 on the heavy payload, noisy_ft
+# unchanged (0.74 -> 0.75); the fine-tune from the -v0 policies is then as before.
 JS10/Polishing-v1:
   <<: *ppo-polishing
   n_timesteps: 150000
@@ -171,3 +176,8 @@ JS10/Polishing-v1:
   batch_size: 256
   n_epochs: 5
   learning_rate: lin_1.0e-4
+  env_kwargs:
+    residual_base: {kp: 2500.0, kd_approach: 100.0, approach_threshold: 0.05}
+    residual_scale: [0.025, 0.025, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 0, 1.0, 0]
+    reward_weights: {impact: 4.0, force: 4.0, approach_time: 2.0, path: 20.0}
+    force_servo_gain: 20.0
