@@ -149,6 +149,9 @@ ENV_NUMERIC: dict[str, Num | Int | Range] = {
     "residual_scale": Num(0.0, 2.0),
     "task_dof": Int(3, 6),  # 3, or 6 for FreeMotion; 4 and 5 are refused too
     "error_integral_timeconst": Num(0.02, 60.0),
+    "offset_ramp_time": Num(0.02, 60.0),
+    "offset_servo_gain": Num(0.0, 200.0, good=(0.0, 60.0)),  # > 0 needs incremental offsets and the measured-time reference: set below
+    "force_servo_gain": Num(0.0, 100.0, good=(0.0, 40.0)),  # > 0 needs Polishing: dropped below for the other tasks
 }
 ENV_BOOLS = (
     "thesis_setting", "exact_plant", "plant_randomization", "obstacle_avoidance", "terminate_on_collision", "record_trace", "null_space_actions",
@@ -156,6 +159,7 @@ ENV_BOOLS = (
 )  # fmt: skip
 ENV_NAMES = {"task": TASKS, "action_mode": ("variable_impedance", "fixed_gains"), "physics_loop": ("auto", "per_step", "compiled")}
 ENV_NAMES |= {"model_dynamics": ("auto", "compiled", "pinocchio"), "render_mode": ("rgb_array", "human")}
+ENV_NAMES |= {"offset_mode": ("absolute", "incremental"), "observation_reference_time": ("step_end", "measurement")}
 ENV_LAWS = {"approach_damping_axes": ("normal", "all"), "approach_damping_profile": ("linear", "quadratic"), "obstacle_points": ("segments", "thesis")}
 """The env's printed-law choices (docs/fidelity.md)."""
 ENV_NAMES |= ENV_LAWS
@@ -282,6 +286,12 @@ def test_good_options_run_an_episode(data: st.DataObject) -> None:
     names = [n for n in ENV_NUMERIC if n in ENV_FIELDS and n != "approach_threshold"]
     for name in data.draw(st.lists(st.sampled_from(names), max_size=6, unique=True), label="options"):
         options[name] = _good_env_value(name, options, data)
+    if options.get("offset_servo_gain", 0.0) > 0.0:
+        options |= {"offset_mode": "incremental", "observation_reference_time": "measurement"}
+    elif "offset_ramp_time" in options or data.draw(st.booleans(), label="incremental"):
+        options["offset_mode"] = "incremental"
+    if task != "Polishing":
+        options.pop("force_servo_gain", None)
     if task == "ObstacleCircling" and "null_space_actions" in ENV_FIELDS:
         options["null_space_actions"] = data.draw(st.booleans(), label="null_space_actions")
     if "residual_scale" in options:  # a thesis action inside the drawn ranges (the defaults' when not drawn)
