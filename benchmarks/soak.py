@@ -2,7 +2,9 @@
 what went wrong: non-finite observations or rewards, exceptions, the termination causes, and the
 process's memory (resident set) at the start, the middle and the end.
 
-Run: python benchmarks/soak.py [--steps 1000000] [--env ID ...] [--seed 0] [--markdown] [--jsonl FILE]
+Run: python benchmarks/soak.py [--steps 1000000] [--env ID ...] [--seed 0] [--shipped-kwargs] [--markdown] [--jsonl FILE]
+(``--shipped-kwargs``: each id with the env kwargs of its shipped ``ppo_seed0`` policy, e.g. the -v1 servos,
+instead of the defaults)
 (``--steps`` per env id and action mode; the default env ids are every -v0 and -v1 id; ``--jsonl`` appends
 each row to FILE as soon as it is done, so a long run's finished rows survive an interruption, and
 ``--from-jsonl FILE`` prints the Markdown table of a saved run.)
@@ -31,11 +33,11 @@ def rss_mib() -> float:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
-def soak(env_id: str, steps: int, mode: str, seed: int) -> dict[str, object]:
-    """``steps`` env steps of ``env_id`` under ``mode`` actions (``uniform`` or ``bang_bang``)."""
+def soak(env_id: str, steps: int, mode: str, seed: int, env_kwargs: dict[str, object] | None = None) -> dict[str, object]:
+    """``steps`` env steps of ``env_id`` (made with ``env_kwargs``) under ``mode`` actions (``uniform`` or ``bang_bang``)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        env = gym.make(env_id)
+        env = gym.make(env_id, **(env_kwargs or {}))
     rng = np.random.default_rng(seed)
     shape = env.action_space.shape
     causes: collections.Counter[str] = collections.Counter()
@@ -86,11 +88,19 @@ def markdown(rows: list[dict[str, object]], command: str) -> str:
     return "\n".join(lines)
 
 
+def shipped_kwargs(env_id: str) -> dict[str, object]:
+    """The env kwargs of ``env_id``'s shipped ``ppo_seed0`` policy (js10_env.shipped)."""
+    from js10_env.shipped import get_policy
+
+    return dict(get_policy(f"shipped:{env_id.split('/')[-1]}/ppo_seed0").env_kwargs)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=1_000_000, help="env steps per env id and action mode")
     parser.add_argument("--env", action="append", choices=list(js10_env.ENV_IDS), help="only this env id (repeatable)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--shipped-kwargs", action="store_true", help="make each id with its shipped ppo_seed0 policy's env kwargs")
     parser.add_argument("--markdown", action="store_true", help="print a Markdown table with the command, machine and date")
     parser.add_argument("--jsonl", help="append each finished row to this file (one JSON object per line)")
     parser.add_argument("--from-jsonl", help="print the Markdown table of the rows saved in this file; runs nothing")
@@ -104,8 +114,9 @@ def main() -> None:
         return
     rows = []
     for env_id in args.env or js10_env.ENV_IDS:
+        kwargs = shipped_kwargs(env_id) if args.shipped_kwargs else None
         for mode in ("uniform", "bang_bang"):
-            row = soak(env_id, args.steps, mode, args.seed)
+            row = soak(env_id, args.steps, mode, args.seed, kwargs)
             rows.append(row)
             print(row, flush=True)
             if args.jsonl:
@@ -113,7 +124,7 @@ def main() -> None:
                     fh.write(json.dumps(row) + "\n")
     if args.markdown:
         print()
-        print(markdown(rows, f"python benchmarks/soak.py --steps {args.steps}"))
+        print(markdown(rows, f"python benchmarks/soak.py --steps {args.steps}" + (" --shipped-kwargs" if args.shipped_kwargs else "")))
 
 
 if __name__ == "__main__":
