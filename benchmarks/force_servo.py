@@ -16,7 +16,9 @@ from __future__ import annotations
 import argparse
 import warnings
 
-from js10_env.evaluation import DEFAULT_SEED, evaluate_split, resolve_policy
+from servo_table import add_sweep_arguments, print_gain_table  # benchmarks/ (the script's folder is on sys.path)
+
+from js10_env.evaluation import resolve_policy
 
 ENV_ID = "JS10/Polishing-v1"
 
@@ -24,28 +26,18 @@ ENV_ID = "JS10/Polishing-v1"
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--policy", default="baseline:polishing-eq4.19", help="a policy spec for Polishing-v1 (js10 list)")
-    parser.add_argument("--gains", type=float, nargs="+", default=[0.0, 20.0, 40.0], help="force servo gains K_f (1/s); 0 is the policy as it is")
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="the bench's evaluation seeds by default")
-    parser.add_argument("--splits", nargs="+", default=["nominal", "randomized", "ood"])
+    add_sweep_arguments(parser, [0.0, 20.0, 40.0], "force servo gains K_f (1/s); 0 is the policy as it is")
     args = parser.parse_args()
     warnings.filterwarnings("ignore")
     base_kwargs = resolve_policy(args.policy, ENV_ID).env_kwargs
     print(f"{args.policy} on {ENV_ID}: {args.episodes} episodes from seed {args.seed}; force RMSE (N) / impact peak (N)")
-    print("| split | plant | " + " | ".join(f"K_f = {k:g} 1/s" for k in args.gains) + " |")
-    print("|---|---|" + "---:|" * len(args.gains))
-    rows: dict[tuple[str, str], list[str]] = {}
-    for gain in args.gains:
-        kwargs = {**base_kwargs, "force_servo_gain": gain}
-        for split in args.splits:
-            for record in evaluate_split(ENV_ID, args.policy, split, episodes=args.episodes, seed=args.seed, env_kwargs=kwargs):
-                m = record.metrics
-                cell = f"{m['force_rmse_N']['mean']:.3f} / {m['impact_peak_N']['mean']:.1f}"
-                if m["terminated"]["mean"] > 0:
-                    cell += f" ({m['terminated']['mean']:.0%} ended early)"
-                rows.setdefault((split, record.plant or ""), []).append(cell)
-    for (split, plant), cells in rows.items():
-        print(f"| {split} | {plant} | " + " | ".join(cells) + " |")
+    print_gain_table(
+        ENV_ID,
+        args,
+        "K_f",
+        lambda gain: (args.policy, {**base_kwargs, "force_servo_gain": gain}),
+        lambda m: f"{m['force_rmse_N']['mean']:.3f} / {m['impact_peak_N']['mean']:.1f}",
+    )
 
 
 if __name__ == "__main__":

@@ -19,9 +19,9 @@ import warnings
 from typing import Any
 
 import numpy as np
+from servo_table import add_sweep_arguments, print_gain_table  # benchmarks/ (the script's folder is on sys.path)
 
 from js10_env.agents.train import load_hyperparams
-from js10_env.evaluation import DEFAULT_SEED, evaluate_split
 
 
 class ZeroResidual:
@@ -45,10 +45,7 @@ def servo_kwargs(env_id: str, gain: float) -> dict[str, Any]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--env", default="JS10/FreeMotion-v1", help="a -v1 id whose ppo.yml entry has a residual base")
-    parser.add_argument("--gains", type=float, nargs="+", default=[0.0, 30.0, 60.0], help="servo gains K (1/s); 0 is the thesis action")
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="the bench's evaluation seeds by default")
-    parser.add_argument("--splits", nargs="+", default=["nominal", "randomized", "ood"])
+    add_sweep_arguments(parser, [0.0, 30.0, 60.0], "servo gains K (1/s); 0 is the thesis action")
     args = parser.parse_args()
     warnings.filterwarnings("ignore")
     import gymnasium as gym
@@ -57,24 +54,16 @@ def main() -> None:
 
     obstacle = "ObstacleCircling" in args.env
     print(f"{args.env}: {args.episodes} episodes from seed {args.seed}; position RMSE in mm" + (", smallest clearance in mm" if obstacle else ""))
-    print("| split | plant | " + " | ".join(f"K = {k:g} 1/s" for k in args.gains) + " |")
-    print("|---|---|" + "---:|" * len(args.gains))
-    rows: dict[tuple[str, str], list[str]] = {}
-    for gain in args.gains:
+
+    def setup(gain: float) -> tuple[ZeroResidual, dict[str, Any]]:
         kwargs = servo_kwargs(args.env, gain)
         size = gym.make(args.env, **kwargs).action_space.shape[0]
-        policy = ZeroResidual(size, f"integral servo K={gain:g}")
-        for split in args.splits:
-            for record in evaluate_split(args.env, policy, split, episodes=args.episodes, seed=args.seed, env_kwargs=kwargs):
-                m = record.metrics
-                cell = f"{m['position_rmse_mm']['mean']:.4f}"
-                if obstacle:
-                    cell += f", {m['min_clearance_mm']['mean']:.1f}"
-                if m["terminated"]["mean"] > 0:
-                    cell += f" ({m['terminated']['mean']:.0%} ended early)"
-                rows.setdefault((split, record.plant or ""), []).append(cell)
-    for (split, plant), cells in rows.items():
-        print(f"| {split} | {plant} | " + " | ".join(cells) + " |")
+        return ZeroResidual(size, f"integral servo K={gain:g}"), kwargs
+
+    def cell(m: dict[str, Any]) -> str:
+        return f"{m['position_rmse_mm']['mean']:.4f}" + (f", {m['min_clearance_mm']['mean']:.1f}" if obstacle else "")
+
+    print_gain_table(args.env, args, "K", setup, cell)
 
 
 if __name__ == "__main__":
