@@ -52,16 +52,20 @@ FORCE_SERVO_CONTACT_GAP = 0.0005
 workpiece surface (the controller's kinematics, as eq. 4.19's eps). The F/T reading cannot tell
 contact: while the tool accelerates in free space, the inertia below the sensor reads forces of
 the set-point's order and more."""
-FORCE_SERVO_DELAY = 0.2
-"""How long (s) the contact test must hold before the force servo acts: the impact's window of the
-metrics (``Polishing.impact_window``), so that the impact's peak is not integrated."""
 
 
 class ForceServoGate:
     """When the force servo acts: once the measured gap has stayed under
-    :data:`FORCE_SERVO_CONTACT_GAP` for :data:`FORCE_SERVO_DELAY` (a gap above it restarts the wait)."""
+    :data:`FORCE_SERVO_CONTACT_GAP` for ``delay`` (a gap above it restarts the wait).
 
-    def __init__(self) -> None:
+    Args:
+        delay: how long (s) the contact test must hold; the env gives the metrics' impact window
+            (``PolishingTask.impact_window``), so that the impact's peak is not integrated.
+    """
+
+    def __init__(self, delay: float) -> None:
+        self.delay = delay
+        """How long (s) the contact test must hold before the servo acts."""
         self.since = math.inf
         """The time the gap last fell under the contact gap (inf: not in contact)."""
 
@@ -75,7 +79,7 @@ class ForceServoGate:
             return False
         if math.isinf(self.since):
             self.since = time
-        return time - self.since >= FORCE_SERVO_DELAY - 1e-9
+        return time - self.since >= self.delay - 1e-9
 
 
 @dataclass

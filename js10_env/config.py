@@ -118,8 +118,8 @@ class EnvConfig:
     """Force set-point offset (N) at action +-1 (Polishing)."""
     force_servo_gain: float = 0.0
     """Polishing (beyond the thesis): an integral servo on the force set-point, K_f in 1/s
-    (0..100; 0, the default, leaves it off). Once the tool has held contact for
-    ``FORCE_SERVO_DELAY`` (the measured gap to the known workpiece under
+    (0..100; 0, the default, leaves it off). Once the tool has held contact for the metrics'
+    impact window, 0.2 s (the measured gap to the known workpiece under
     ``FORCE_SERVO_CONTACT_GAP``, js10_env/actions.py), each policy step moves a held force
     offset by -K_f (F - F_d) dt, F the F/T reading's normal force and F_d the set-point, within
     +-``max_force_offset``; it adds to the force offset action, which is then a residual on it."""

@@ -83,7 +83,8 @@ class JS10Env(gym.Env):
         self.controller = OperationalSpaceController(replace(self.base_osc, task_axes=self.task.task_axes))
         self.nominal_kp = np.broadcast_to(np.asarray(self.base_osc.kp, dtype=float), (6,)).copy()
         self.actions = ActionCodec(cfg, self.task, self.nominal_kp, self.controller, policy_dt=self.dt)
-        self.force_servo_gate = ForceServoGate()
+        self.force_servo_gate = ForceServoGate(self.task.impact_window) if cfg.force_servo_gain > 0 else None  # type: ignore[attr-defined]
+        """When the force servo acts (Polishing with ``force_servo_gain``; None without it)."""
         self.action_space = self.actions.space
         self.max_steps = int(round(self.task.duration / self.dt))
         self.references = ReferenceTable(
@@ -155,7 +156,8 @@ class JS10Env(gym.Env):
         self.physics.reset(q0)
         self.references.tabulate()
         self.actions.reset(self.command)
-        self.force_servo_gate.reset()
+        if self.force_servo_gate is not None:
+            self.force_servo_gate.reset()
         self.last_clearance = self.physics.clearance() if self.obstacle_potential is not None else math.inf
         task.reset_metrics()
         self.terminated_reason = ""
@@ -183,7 +185,8 @@ class JS10Env(gym.Env):
     def _force_servo_error(self) -> float | None:
         """The force servo's error, F - F_d (N) from the latest F/T reading, once its gate opens
         (:class:`~js10_env.actions.ForceServoGate`, on the measured gap); None before, or without the servo."""
-        if self.actions.force_servo_step <= 0.0 or not self.force_servo_gate.update(self.task.task_distance(self), self.time):
+        gate = self.force_servo_gate
+        if gate is None or not gate.update(self.task.task_distance(self), self.time):
             return None
         return float(self.physics.ft_reading[2]) - self.task.force_setpoint  # type: ignore[attr-defined]
 

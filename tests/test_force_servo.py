@@ -14,18 +14,21 @@ import numpy as np
 import pytest
 
 import js10_env  # noqa: F401 - registers the ids
-from js10_env.actions import FORCE_SERVO_CONTACT_GAP, FORCE_SERVO_DELAY, ForceServoGate
+from js10_env.actions import FORCE_SERVO_CONTACT_GAP, ForceServoGate
 from js10_env.baselines import BASELINES
 from js10_env.errors import ConfigError
 from js10_env.evaluation import evaluate_split
+from js10_env.tasks import PolishingTask
 
 BASELINE = BASELINES["polishing-eq4.19"]
+FORCE_SERVO_DELAY = PolishingTask.impact_window
+"""The gate's wait in the env: the metrics' impact window."""
 
 
 def test_the_gate_opens_after_the_delay_in_contact_and_restarts_on_lift_off() -> None:
     """Steps of 0.02 s: the gap falls under the contact gap at t = 0.10 s, so the gate opens at
     0.10 + the delay; a lift-off closes it and restarts the wait."""
-    gate = ForceServoGate()
+    gate = ForceServoGate(FORCE_SERVO_DELAY)
     dt, touch = 0.02, 5
     gaps = [0.01] * touch + [FORCE_SERVO_CONTACT_GAP / 2] * 20 + [2 * FORCE_SERVO_CONTACT_GAP] + [0.0] * 15
     lift = touch + 20
@@ -52,7 +55,7 @@ def test_the_held_offset_is_the_clipped_running_sum_of_the_ft_errors() -> None:
     obs, _ = env.reset(seed=7)
     action = np.zeros(env.action_space.shape, dtype=np.float32)  # the residual base: the baseline's action
     held, opened = 0.0, 0
-    gate = ForceServoGate()  # a second gate on the same measured gaps: when the env's servo must act
+    gate = ForceServoGate(FORCE_SERVO_DELAY)  # a second gate on the same measured gaps: when the env's servo must act
     for _ in range(env.unwrapped.max_steps):
         ft_z = float(u.physics.ft_reading[2])
         if gate.update(u.task.task_distance(u), u.time):
