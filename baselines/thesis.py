@@ -5,6 +5,11 @@ reference itself), fixed gains, and for Polishing the approach damping of eq. 4.
 variant's ``env_kwargs`` choose the controller laws the thesis compares (no null-space torque vs
 eq. 4.3, avoidance off vs on). Gains are in physical units and mapped onto the env's action
 scaling by :func:`thesis_action`; see docs/baselines.md for how they were chosen.
+
+Beyond the thesis, the **servo tier** (:class:`ServoVariant`): the shipped ``-v1`` policies' own
+controller and plant settings (the thesis action as the residual base, the integral servos on the
+set-point) with a zero residual, i.e. those policies with their network switched off. It is what
+the learned part of a ``-v1`` policy is measured against beside the thesis controller.
 """
 
 from __future__ import annotations
@@ -91,8 +96,51 @@ class BaselineVariant:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ConfigError(f"BaselineVariant.gains[{key!r}] must be a finite number >= 0, got {value!r}")
 
-    def make_policy(self, env: gym.Env) -> ThesisPolicy:
+    def make_policy(self, env: gym.Env) -> ThesisPolicy | ZeroResidualPolicy:
         return ThesisPolicy(env, **self.gains)
+
+
+class ZeroResidualPolicy:
+    """The zero action of an env in residual mode: the env then applies its residual base's own
+    action (the thesis action of ``residual_base``) with the servos of its ``env_kwargs``."""
+
+    def __init__(self, env: gym.Env) -> None:
+        if getattr(env.unwrapped, "residual_base", None) is None:
+            raise ConfigError("ZeroResidualPolicy needs an env with residual_base (a zero action is then the thesis action)")
+        self.action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+        self.observation_space = env.observation_space
+        self.action_space = env.action_space
+
+    def predict(
+        self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, None]:
+        obs = np.asarray(observation)
+        if obs.ndim == 2:  # a batch from a vector env
+            return np.zeros((obs.shape[0], *self.action.shape), dtype=self.action.dtype), None
+        return self.action.copy(), None
+
+
+SERVO_GAINS: tuple[str, ...] = ("offset_servo_gain", "force_servo_gain")
+"""The env options of the integral servos (js10_env/config.py); a :class:`ServoVariant` sets one."""
+
+
+@dataclass(frozen=True)
+class ServoVariant(BaselineVariant):
+    """The servo tier: ``env_kwargs`` with a ``residual_base`` (the thesis gains) and a servo gain
+    > 0 (:data:`SERVO_GAINS`), played by :class:`ZeroResidualPolicy`; no ``gains`` of its own."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.gains:
+            raise ConfigError(f"ServoVariant.gains must be empty (its action is the residual base's), got {self.gains!r}")
+        if not isinstance(self.env_kwargs.get("residual_base"), dict):
+            raise ConfigError(f"ServoVariant.env_kwargs must hold a residual_base dict, got {self.env_kwargs!r}")
+        gains = [self.env_kwargs.get(k, 0.0) for k in SERVO_GAINS]
+        if not any(isinstance(g, (int, float)) and not isinstance(g, bool) and g > 0 for g in gains):
+            raise ConfigError(f"ServoVariant.env_kwargs must set one of {list(SERVO_GAINS)} > 0, got {self.env_kwargs!r}")
+
+    def make_policy(self, env: gym.Env) -> ZeroResidualPolicy:
+        return ZeroResidualPolicy(env)
 
 
 # Chosen by the sweep of benchmarks/tune_baselines.py on tuning seeds (2_000_000 + i), rule per
@@ -223,14 +271,50 @@ _VARIANTS = (
     ),
 )
 
-BASELINES: dict[str, BaselineVariant] = {v.name: v for v in _VARIANTS}
+# The servo tier: the shipped -v1 policies' env kwargs (agents/hyperparams/ppo.yml) less those that
+# only shape the observation, the reward or the residual's scale, which a zero residual does not see
+# (tests/test_baselines.py holds them equal to the shipped policies' own).
+_OFFSET_SERVO = {"offset_mode": "incremental", "offset_servo_gain": 30.0, "observation_reference_time": "measurement"}
+_SERVO_VARIANTS = (
+    ServoVariant(
+        "freemotion-servo",
+        "JS10/FreeMotion-v1",
+        {"residual_base": {"kp": _FREE_KP}, **_OFFSET_SERVO},
+        "beyond the thesis: freemotion-3dof plus the integral servo on the set-point (K = 30 1/s), the -v1 policies' settings at a zero residual",
+        "— (not in the thesis)",
+    ),
+    ServoVariant(
+        "obstacle-servo",
+        "JS10/ObstacleCircling-v1",
+        {"obstacle_gain": 4.0e-2, "joint_limit_gain": 400.0, "residual_base": {"kp": _FREE_KP}, **_OFFSET_SERVO},
+        "beyond the thesis: eq. 4.5-4.7 (k_o 4e-2), the joint-limit potential, the set-point servo (30 1/s): the -v1 settings at a zero residual",
+        "— (not in the thesis)",
+    ),
+    ServoVariant(
+        "polishing-force-servo",
+        "JS10/Polishing-v1",
+        {"residual_base": {"kp": _POLISH_KP, "kd_approach": _KD_APPROACH, "approach_threshold": _APPROACH_THRESHOLD}, "force_servo_gain": 20.0},
+        "beyond the thesis: polishing-eq4.19 plus the integral servo on the force set-point (20 1/s), the -v1 policies' settings at a zero residual",
+        "— (not in the thesis)",
+    ),
+)
+
+BASELINES: dict[str, BaselineVariant] = {v.name: v for v in (*_VARIANTS, *_SERVO_VARIANTS)}
+
+
+def servo_variant_for(env_id: str) -> ServoVariant | None:
+    """The servo tier's variant of ``env_id``'s task (any version), or None where its shipped
+    policies use no servo."""
+    task = env_id.rsplit("-", 1)[0]
+    return next((v for v in _SERVO_VARIANTS if v.env_id.rsplit("-", 1)[0] == task), None)
 
 
 def variants_for(env_id: str) -> list[BaselineVariant]:
-    """The baseline variants that run on ``env_id`` (empty if none): a variant is defined on its
-    task's v0 id and runs unchanged on every version of that task (v1 has the same actions)."""
+    """The baseline variants that run on ``env_id`` (empty if none): a thesis variant is defined on
+    its task's v0 id, a servo variant on its v1 id, and each runs unchanged on every version of
+    that task (v1 has the same actions)."""
     task = env_id.rsplit("-", 1)[0]
-    return [v for v in _VARIANTS if v.env_id.rsplit("-", 1)[0] == task]
+    return [v for v in BASELINES.values() if v.env_id.rsplit("-", 1)[0] == task]
 
 
 def get_variant(name: str) -> BaselineVariant:

@@ -116,10 +116,11 @@ def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = No
     """Every baseline variant (traced) and shipped policy; ``only`` keeps the names given
     (variant names with or without ``baseline:``, ``shipped:<Task>-v<N>/<stem>`` with or without
     the prefix, ``<folder>/<stem>`` of a learned policy, or its path). Unknown names raise."""
-    from js10_env.baselines import BASELINES
+    from js10_env.baselines import BASELINES, ServoVariant
     from js10_env.registration import ENV_IDS, V0_IDS, V1_IDS
 
-    jobs = [BenchJob(v.env_id, f"baseline:{v.name}", v.name, trace=True) for v in BASELINES.values()]
+    # the thesis variants on their v0 id, traced; the servo tier runs on the v1 splits only (split_jobs)
+    jobs = [BenchJob(v.env_id, f"baseline:{v.name}", v.name, trace=True) for v in BASELINES.values() if not isinstance(v, ServoVariant)]
     found = discover_policies(policies_dir) if learned else []
     jobs += [j for j in found if j.env_id in V0_IDS]
     jobs += split_jobs([j for j in found if j.env_id in V1_IDS])
@@ -137,8 +138,9 @@ def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = No
 
 def split_jobs(learned: Sequence[BenchJob]) -> list[BenchJob]:
     """The ``-v1`` rows: on every v1 id, the best thesis variant (and the scripted variant
-    beyond the thesis that is also compared) and each learned ``-v1`` policy, on every row of
-    the three evaluation splits (:func:`~js10_env.evaluation.split_rows`)."""
+    beyond the thesis that is also compared), the servo tier's variant where the task has one,
+    and each learned ``-v1`` policy, on every row of the three evaluation splits
+    (:func:`~js10_env.evaluation.split_rows`)."""
     from js10_env.evaluation import split_rows
     from js10_env.randomization import SPLITS
     from js10_env.registration import V1_IDS
@@ -150,12 +152,23 @@ def split_jobs(learned: Sequence[BenchJob]) -> list[BenchJob]:
         specs = [(BEAT_CRITERIA[v0][0], BEAT_CRITERIA[v0][0].split(":", 1)[1], ())]
         if v0 in ALSO_COMPARED:
             specs.append((ALSO_COMPARED[v0], ALSO_COMPARED[v0].split(":", 1)[1], ()))
+        servo = _servo_spec(env_id)
+        if servo is not None:
+            specs.append((servo, servo.split(":", 1)[1], ()))
         specs += [(j.spec, j.name, j.aliases) for j in learned if j.env_id == env_id]
         for spec, name, aliases in specs:
             for split in SPLITS:
                 for plant, kwargs in split_rows(split, task):
                     jobs.append(BenchJob(env_id, spec, name, env_kwargs=kwargs, aliases=aliases, split=split, plant=plant))
     return jobs
+
+
+def _servo_spec(env_id: str) -> str | None:
+    """``baseline:<name>`` of the servo tier's variant of ``env_id``'s task, or None."""
+    from js10_env.baselines import servo_variant_for
+
+    variant = servo_variant_for(env_id)
+    return None if variant is None else f"baseline:{variant.name}"
 
 
 def _v0_id(env_id: str) -> str:
@@ -414,15 +427,36 @@ def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, st
     return cells, "no" if failed else "n/a" if incomparable else "yes"
 
 
-def split_verdicts(records: Sequence[EvalResult]) -> list[tuple[str, str, str, str, str]]:
-    """(env id, split, plant, row text, status) per v1 task and split row with a learned policy;
-    status as :func:`_row_cells`'s."""
+AGAINST = ("thesis", "servo")
+"""What the -v1 verdicts compare a learned policy with: the best thesis variant (the issue's
+verdict) or the servo tier's variant of its task (what the learned residual adds)."""
+
+
+def _comparator(env_id: str, against: str) -> str | None:
+    if against not in AGAINST:
+        raise ConfigError(f"against must be one of {list(AGAINST)}, got {against!r}")
+    return BEAT_CRITERIA[_v0_id(env_id)][0] if against == "thesis" else _servo_spec(env_id)
+
+
+def _has_rows(records: Sequence[EvalResult], env_id: str, against: str) -> bool:
+    """Whether ``env_id`` gets rows in the -v1 verdict tables against ``against``: any of its
+    records (thesis), its servo variant's (servo)."""
+    base_spec = _comparator(env_id, against)
+    return base_spec is not None and any(r.env_id == env_id and (against == "thesis" or r.policy == base_spec) for r in records)
+
+
+def split_verdicts(records: Sequence[EvalResult], against: str = "thesis") -> list[tuple[str, str, str, str, str]]:
+    """(env id, split, plant, row text, status) per v1 task and split row with a learned policy,
+    against the best thesis variant or (``against="servo"``) the servo tier, on the same criteria;
+    status as :func:`_row_cells`'s. A task with no comparator of that kind has no rows."""
     from js10_env.randomization import SPLITS
     from js10_env.registration import V1_IDS
 
     out = []
     for env_id in V1_IDS:
-        base_spec, criteria = BEAT_CRITERIA[_v0_id(env_id)]
+        base_spec, criteria = _comparator(env_id, against), BEAT_CRITERIA[_v0_id(env_id)][1]
+        if base_spec is None:
+            continue
         rows = [r for r in records if r.env_id == env_id]
         for split in SPLITS:
             for plant in dict.fromkeys(r.plant for r in rows if r.split == split):
@@ -444,21 +478,38 @@ def _verdict_word(ood: bool, status: str, bold_fail: bool) -> str:
     return "**beats it**" if status == "yes" else ("**does not beat it**" if bold_fail else "does not beat it")
 
 
-def split_matrix_markdown(records: Sequence[EvalResult]) -> str:
+_MATRIX_TEXT = {
+    "thesis": (
+        "On plants they never saw: the -v1 verdicts per split",
+        "Learned -v1 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
+        "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) and no "
+        "early end where it finishes; \"not comparable\" where the baseline has no value to compare with (it never touches the "
+        "workpiece) and nothing else fails. The criteria behind each cell and the score tables per split: `results/results.md`.",
+    ),
+    "servo": (
+        "What the learning adds: the -v1 policies against the servo alone",
+        "The same criteria against the servo tier (`baseline:freemotion-servo`, `obstacle-servo`, `polishing-force-servo`): "
+        "each task's shipped -v1 settings, thesis gains and integral servo included, with the policy's residual at zero. "
+        "Information beside the verdicts above, not a verdict of the issue.",
+    ),
+}
+
+
+def split_matrix_markdown(records: Sequence[EvalResult], against: str = "thesis") -> str:
     """The -v1 verdicts in one table: a row per task, a column per split row (nominal,
-    randomized, each OOD plant); every cell from :func:`split_verdicts` (results.md has the
-    criteria behind each cell and the score tables)."""
+    randomized, each OOD plant); every cell from :func:`split_verdicts` against ``against``
+    (results.md has the criteria behind each cell and the score tables)."""
     from js10_env.randomization import OOD_PLANTS
     from js10_env.registration import V1_IDS
 
-    verdicts = split_verdicts(records)
+    verdicts = split_verdicts(records, against)
     if not any(r.split for r in records):
         return ""
     columns = [("nominal", ""), ("randomized", ""), *(("ood", p) for p in OOD_PLANTS)]
     head = "| task | " + " | ".join(p or s for s, p in columns) + " |\n|---|" + "---|" * len(columns) + "\n"
     lines = []
     for env_id in V1_IDS:
-        if not any(r.env_id == env_id for r in records):
+        if not _has_rows(records, env_id, against):
             continue
         cells = []
         for split, plant in columns:
@@ -467,25 +518,23 @@ def split_matrix_markdown(records: Sequence[EvalResult]) -> str:
         if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
             cells = ["no learned -v1 policy"] + [""] * (len(columns) - 1)
         lines.append(f"| {env_id} | " + " | ".join(cells) + " |")
-    note = (
-        "Learned -v1 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
-        "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) and no "
-        "early end where it finishes; \"not comparable\" where the baseline has no value to compare with (it never touches the "
-        "workpiece) and nothing else fails. The criteria behind each cell and the score tables per split: `results/results.md`."
-    )
-    return "#### On plants they never saw: the -v1 verdicts per split\n\n" + note + "\n\n" + head + "\n".join(lines) + "\n"
+    if not lines:
+        return ""
+    title, note = _MATRIX_TEXT[against]
+    return f"#### {title}\n\n" + note + "\n\n" + head + "\n".join(lines) + "\n"
 
 
-def split_verdict_markdown(records: Sequence[EvalResult]) -> str:
+def split_verdict_markdown(records: Sequence[EvalResult], against: str = "thesis") -> str:
     """Per v1 task and split (and OOD plant): does the learned v1 policy (pooled over its seeds)
-    beat the best thesis variant (nominal, randomized: the v0 criteria) or stay no worse than it
-    (ood)? The rows of :func:`split_verdicts`; a task without a learned v1 policy says so."""
+    beat the best thesis variant, or the servo tier (``against``) (nominal, randomized: the v0
+    criteria) or stay no worse than it (ood)? The rows of :func:`split_verdicts`; a task without a
+    learned v1 policy says so."""
     from js10_env.registration import V1_IDS
 
-    verdicts = split_verdicts(records)
+    verdicts = split_verdicts(records, against)
     lines: list[str] = []
     for env_id in V1_IDS:
-        if not any(r.env_id == env_id for r in records):
+        if not _has_rows(records, env_id, against):
             continue
         if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
             lines.append(f"| {env_id} | all | no learned -v1 policy shipped | **not shown** |")
@@ -498,8 +547,10 @@ def split_verdict_markdown(records: Sequence[EvalResult]) -> str:
             lines.append(f"| {env_id} | {where} | {text} | {verdict} |")
     if not lines:
         return ""
-    head = "| task | split | learned vs best thesis variant (learned vs baseline mean) | verdict |\n|---|---|---|---|\n"
-    return "#### On plants they never saw: the -v1 verdicts\n\n" + head + "\n".join(lines) + "\n"
+    versus = "best thesis variant" if against == "thesis" else "servo alone"
+    head = f"| task | split | learned vs {versus} (learned vs baseline mean) | verdict |\n|---|---|---|---|\n"
+    title = "On plants they never saw: the -v1 verdicts" if against == "thesis" else "The -v1 policies against the servo alone (information)"
+    return f"#### {title}\n\n" + head + "\n".join(lines) + "\n"
 
 
 def splits_markdown(records: Sequence[EvalResult], which: str = "primary") -> str:
@@ -528,7 +579,8 @@ def summary_markdown(records: Sequence[EvalResult], command: str, split_records:
         markdown_table(records, which="primary", heading_level=4, notes=False).rstrip(),
     ]
     trained = [*records, *(r for r in split_records if r.split == "randomized")]
-    for part in (verdict_markdown(records), split_matrix_markdown(split_records), learned_markdown(trained)):
+    parts = (verdict_markdown(records), split_matrix_markdown(split_records), split_matrix_markdown(split_records, "servo"), learned_markdown(trained))
+    for part in parts:
         if part:
             lines += ["", part.rstrip()]
     return "\n".join(lines) + "\n"
@@ -552,7 +604,7 @@ def results_markdown(
     learned = learned_markdown([*records, *(r for r in split_records if r.split == "randomized")])
     if learned:
         lines += ["", learned.rstrip()]
-    for part in (splits_markdown(split_records, which="all"), split_verdict_markdown(split_records)):
+    for part in (splits_markdown(split_records, which="all"), split_verdict_markdown(split_records), split_verdict_markdown(split_records, "servo")):
         if part:
             lines += ["", part.rstrip()]
     if thesis:

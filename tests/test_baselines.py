@@ -157,3 +157,68 @@ def test_variant_names_are_unique_and_documented() -> None:
     page = (ROOT / "docs" / "baselines.md").read_text()
     for name in BASELINES:
         assert f"`{name}`" in page, f"docs/baselines.md does not document baseline {name}"
+
+
+# ---------------------------------------------------------------------------- the servo tier
+_NOT_SEEN_BY_A_ZERO_RESIDUAL = ("observation_extras", "reward_weights", "residual_scale")
+
+
+@pytest.mark.parametrize("name", ["freemotion-servo", "obstacle-servo", "polishing-force-servo"])
+def test_the_servo_tier_is_the_shipped_v1_policies_with_their_network_off(name: str) -> None:
+    """Each servo variant's env kwargs are those of every shipped policy of its id, less the options a
+    zero residual does not see; its zero action applies the residual base's thesis action, built
+    here on an env without residual mode."""
+    from js10_env.baselines import ServoVariant, ZeroResidualPolicy, servo_variant_for
+    from js10_env.shipped import shipped_policies
+
+    variant = get_variant(name)
+    assert isinstance(variant, ServoVariant) and servo_variant_for(variant.env_id) is variant
+    shipped = [p for p in shipped_policies().values() if p.env_id == variant.env_id]
+    assert len(shipped) == 3
+    for p in shipped:
+        assert {k: v for k, v in p.env_kwargs.items() if k not in _NOT_SEEN_BY_A_ZERO_RESIDUAL} == variant.env_kwargs, p.name
+    env = gym.make(variant.env_id, **variant.env_kwargs)
+    policy = variant.make_policy(env)
+    assert isinstance(policy, ZeroResidualPolicy)
+    action, _ = policy.predict(env.reset(seed=0)[0])
+    assert not action.any() and env.action_space.contains(action)
+    plain = {k: v for k, v in variant.env_kwargs.items() if k != "residual_base"}
+    expected = thesis_action(gym.make(variant.env_id, **plain), **variant.env_kwargs["residual_base"])
+    np.testing.assert_array_equal(env.unwrapped.actions.prepare(action), expected)
+    assert servo_variant_for("JS10/SingularApproach-v1") is None
+
+
+def test_the_servo_tier_without_its_servo_is_the_thesis_variant() -> None:
+    """freemotion-servo at servo gain 0 holds a zero set-point offset, so its episode is
+    freemotion-3dof's (only the observation's reference time differs, which neither policy reads)."""
+    servo, _ = randomized_episode("freemotion-servo", 1_000_000, offset_servo_gain=0.0, plant_randomization=False)
+    thesis_variant = get_variant("freemotion-3dof")
+    env = gym.make("JS10/FreeMotion-v1", **thesis_variant.env_kwargs, plant_randomization=False)
+    policy = thesis_variant.make_policy(env)
+    obs, _ = env.reset(seed=1_000_000)
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            break
+    for key in ("position_rmse_mm", "position_max_error_mm", "torque_effort"):
+        assert servo[key] == info["episode_metrics"][key], key
+    on, _ = randomized_episode("freemotion-servo", 1_000_000, plant_randomization=False)
+    assert on["position_rmse_mm"] < 0.5 * servo["position_rmse_mm"]  # the servo itself (measured: 0.08 against 0.61 mm)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "gains", "needle"),
+    [
+        ({"offset_servo_gain": 30.0}, {}, "residual_base"),
+        ({"residual_base": {"kp": 2500.0}}, {}, "offset_servo_gain"),
+        ({"residual_base": {"kp": 2500.0}, "offset_servo_gain": 0.0}, {}, "> 0"),
+        ({"residual_base": {"kp": 2500.0}, "offset_servo_gain": 30.0}, {"kp": 2500.0}, "gains must be empty"),
+    ],
+)
+def test_a_servo_variant_without_a_base_a_servo_or_with_gains_is_refused(kwargs: dict, gains: dict, needle: str) -> None:
+    from js10_env.baselines import ServoVariant, ZeroResidualPolicy
+
+    with pytest.raises(ConfigError, match=re.escape(needle)):
+        ServoVariant("x", "JS10/FreeMotion-v1", kwargs, "d", "f", gains)
+    with pytest.raises(ConfigError, match="residual_base"):
+        ZeroResidualPolicy(gym.make("JS10/FreeMotion-v1"))

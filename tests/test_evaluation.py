@@ -456,3 +456,45 @@ def test_eval_refuses_a_corrupt_policy_file(tmp_path: Path, capsys: pytest.Captu
     assert cli.main(["eval", "--env", "JS10/SingularApproach-v0", "--policy", str(bad), "--episodes", "1"]) == 2
     err = capsys.readouterr().err
     assert "js10 eval: error:" in err and "ppo_seed0.zip" in err
+
+
+def test_the_servo_tier_gets_split_rows_and_its_own_matrix() -> None:
+    """Every -v1 task with a servo variant has it on every split row (untraced, no v0 row); the
+    matrix against it applies the same criteria to the same records, beside the thesis one."""
+    from js10_env.bench import BenchJob, bench_jobs, split_jobs, split_matrix_markdown, split_verdict_markdown
+    from js10_env.evaluation import EvalResult, aggregate, split_rows
+
+    jobs = split_jobs([BenchJob("JS10/FreeMotion-v1", "shipped:FreeMotion-v1/ppo_seed0", "FreeMotion-v1/ppo_seed0")])
+    servo_rows = [j for j in jobs if j.spec == "baseline:freemotion-servo"]
+    assert len(servo_rows) == sum(len(split_rows(s, "FreeMotion")) for s in ("nominal", "randomized", "ood"))
+    for spec, env_id in (("baseline:obstacle-servo", "JS10/ObstacleCircling-v1"), ("baseline:polishing-force-servo", "JS10/Polishing-v1")):
+        assert {j.env_id for j in jobs if j.spec == spec} == {env_id}
+    assert not any(j.env_id == "JS10/SingularApproach-v1" and "servo" in j.spec for j in jobs)
+    assert not any("servo" in j.spec and (j.trace or not j.split) for j in bench_jobs(learned=False))
+
+    def rec(name: str, split: str, plant: str, rmse: list[float]) -> EvalResult:
+        per = {"position_rmse_mm": rmse, "terminated": [0.0] * len(rmse)}
+        r = EvalResult("JS10/FreeMotion-v1", name, len(rmse), 1_000_000, {}, {k: aggregate(v) for k, v in per.items()}, per, 1.0, 1.0)
+        r.split, r.plant = split, plant
+        return r
+
+    learned = "shipped:FreeMotion-v1/ppo (3 seeds pooled)"
+    records = [
+        rec("baseline:freemotion-3dof", "nominal", "", [0.6, 0.61, 0.59]),
+        rec("baseline:freemotion-servo", "nominal", "", [0.08, 0.081, 0.079]),
+        rec(learned, "nominal", "", [0.06, 0.061, 0.059]),  # beats both
+        rec("baseline:freemotion-3dof", "ood", "heavy_payload", [2.0, 2.1, 1.9]),
+        rec("baseline:freemotion-servo", "ood", "heavy_payload", [0.05, 0.05, 0.05]),
+        rec(learned, "ood", "heavy_payload", [0.2, 0.2, 0.2]),  # no worse than the thesis, worse than the servo (+0.15 mm)
+    ]
+    thesis_row = next(line for line in split_matrix_markdown(records).splitlines() if line.startswith("| JS10/FreeMotion-v1"))
+    servo_text = split_matrix_markdown(records, "servo")
+    assert servo_text.startswith("#### What the learning adds")
+    servo_row = next(line for line in servo_text.splitlines() if line.startswith("| JS10/FreeMotion-v1"))
+    assert [c.strip() for c in thesis_row.strip("|").split("|")][1:6] == ["**beats it**", "—", "—", "—", "no worse"]
+    assert [c.strip() for c in servo_row.strip("|").split("|")][1:6] == ["**beats it**", "—", "—", "—", "**worse**"]
+    detail = split_verdict_markdown(records, "servo")
+    assert "`shipped:FreeMotion-v1/ppo (3 seeds pooled)` vs `baseline:freemotion-servo`" in detail
+    assert split_matrix_markdown([r for r in records if "servo" not in r.policy], "servo") == ""  # no servo rows: no table
+    with pytest.raises(ConfigError, match="against must be one of"):
+        split_matrix_markdown(records, "oracle")
