@@ -11,8 +11,11 @@ machine's speed hits every variant alike), with uniform random actions:
 It also times the parts of a single env's step spent in the physics loop (``PhysicsLoop.run``) and,
 within it, in the compiled calls themselves (``sim_loop.run_physics_steps``: model, OSC and
 ``mj_step`` for the policy step's 20 physics steps). The rest is Python (action decoding, the loop's
-inputs and outputs, bookkeeping, observation, reward, info); batching all of it away could speed a
-step up by at most ``step / compiled``, which bounds what any in-process vector env can gain on one core.
+inputs and outputs, bookkeeping, observation, reward, info) and MuJoCo's functions called from
+Python (the ``mj_forward`` of the F/T reading, the clearance's ``mj_geomDistance``). Batching all the
+Python away could speed a step up by at most ``step / compiled``; with MuJoCo's per-arm C calls kept,
+which batching does not remove, by ``step / (compiled + MuJoCo calls)``. These bound what any
+in-process vector env of these envs can gain on one core.
 
 Run: python benchmarks/bench_vector.py [--env ID ...] [--num-envs 16] [--steps 4000] [--repeats 3] [--markdown]
 (``--steps``: env steps per variant and round, spread over the N envs.)
@@ -83,24 +86,65 @@ def _timed(fn, spent: list[float]):  # noqa: ANN001, ANN202
     return timed
 
 
-def physics_share(env_id: str, steps: int) -> tuple[float, float]:
-    """Fractions of a single env's step time spent in ``PhysicsLoop.run`` and, within it, in the
-    compiled loop's calls themselves (``sim_loop.run_physics_steps``)."""
+MUJOCO_CALLS = ("mj_forward", "mj_step", "mj_inverse", "mj_rnePostConstraint", "mj_sensorAcc", "mj_geomDistance", "mj_objectVelocity", "mj_contactForce")
+"""MuJoCo's C functions the env calls from Python (``mujoco.<name>``), outside the compiled loop."""
+
+
+def physics_share(env_id: str, steps: int) -> tuple[float, float, float]:
+    """Fractions of a single env's step time spent in ``PhysicsLoop.run``, within it in the compiled
+    loop's calls themselves (``sim_loop.run_physics_steps``), and in MuJoCo's functions called from
+    Python (:data:`MUJOCO_CALLS`; per-arm C work, e.g. the ``mj_forward`` of the F/T reading, which
+    no batching of the Python removes)."""
+    import mujoco
+
     from js10_env import physics as physics_module
 
     env = gym.make(env_id)
     env.reset(seed=0)  # builds the physics loop's state before its methods are wrapped
     physics = env.unwrapped.physics
-    run_spent, kernel_spent = [0.0], [0.0]
+    run_spent, kernel_spent, mujoco_spent = [0.0], [0.0], [0.0]
     physics.run = _timed(physics.run, run_spent)
     compiled = physics_module.run_physics_steps
+    originals = {name: getattr(mujoco, name) for name in MUJOCO_CALLS}
     physics_module.run_physics_steps = _timed(compiled, kernel_spent)
+    for name, fn in originals.items():
+        setattr(mujoco, name, _timed(fn, mujoco_spent))
     try:
         total = _random_steps(env, steps, np.random.default_rng(1))
     finally:
         physics_module.run_physics_steps = compiled
+        for name, fn in originals.items():
+            setattr(mujoco, name, fn)
     env.close()
-    return run_spent[0] / total, kernel_spent[0] / total
+    return run_spent[0] / total, kernel_spent[0] / total, mujoco_spent[0] / total
+
+
+def call_overhead_us(env_id: str, calls: int = 20000) -> float:
+    """Microseconds of one ``run_physics_steps`` call that runs no physics step (``start == stop``),
+    with the arguments of a real call of ``env_id``: what one compiled call for all N arms, instead
+    of one per arm, could save per arm."""
+    from js10_env import physics as physics_module
+
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    compiled, seen = physics_module.run_physics_steps, []
+
+    def spy(*args):  # noqa: ANN002, ANN202
+        seen.append(args)
+        return compiled(*args)
+
+    physics_module.run_physics_steps = spy
+    try:
+        env.step(env.action_space.sample())
+    finally:
+        physics_module.run_physics_steps = compiled
+    env.close()
+    args = list(seen[0])
+    args[2] = args[3] = 0  # start, stop: no physics step
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        compiled(*args)
+    return (time.perf_counter() - t0) / calls * 1e6
 
 
 def measure(env_id: str, n: int, steps: int, repeats: int) -> dict[str, float]:
@@ -114,7 +158,8 @@ def measure(env_id: str, n: int, steps: int, repeats: int) -> dict[str, float]:
         rates[f"sync {n}"].append(_vector(env_id, "sync", n, steps, rng))
         rates[f"sb3 dummy {n}"].append(_vector(env_id, "sb3", n, steps, rng))
     out = {k: statistics.median(v) for k, v in rates.items()}
-    out["physics share"], out["compiled share"] = physics_share(env_id, steps)
+    out["physics share"], out["compiled share"], out["mujoco share"] = physics_share(env_id, steps)
+    out["call overhead"] = call_overhead_us(env_id)
     return out
 
 
@@ -132,14 +177,25 @@ def main() -> None:
     print(f"`python benchmarks/bench_vector.py --num-envs {n} --steps {args.steps} --repeats {args.repeats}`; {machine()}\n")
     cols = ["single", f"native {n}", f"sync {n}", f"sb3 dummy {n}"]
     head = " | ".join(f"{c} (env steps/s)" for c in cols)
-    print(f"| env id | {head} | native / single | PhysicsLoop.run share | compiled-call share | bound: all Python batched away |")
-    print("|---|" + "---:|" * (len(cols) + 4))
+    print(
+        f"| env id | {head} | native / single | PhysicsLoop.run share | compiled-call share | MuJoCo calls from Python | "
+        "bound: all Python batched away | bound: all Python batched away, MuJoCo's calls kept | one compiled call, no steps (µs) | "
+        "Python per step, and what of it may remain at 1.5x (µs) |"
+    )
+    print("|---|" + "---:|" * (len(cols) + 8))
     for env_id in ids:
         r = measure(env_id, n, args.steps, args.repeats)
-        share, kernel = r["physics share"], r["compiled share"]
+        share, kernel, c_calls = r["physics share"], r["compiled share"], r["mujoco share"]
         cells = " | ".join(f"{r[c]:.0f}" for c in cols)
         ratio = r[f"native {n}"] / r["single"]
-        print(f"| {env_id} | {cells} | {ratio:.2f} | {100 * share:.0f} % | {100 * kernel:.0f} % | {1 / kernel:.2f}x |", flush=True)
+        step_us = 1e6 / r["single"]
+        python_us = step_us * (1.0 - kernel - c_calls)
+        left_us = step_us / 1.5 - step_us * (kernel + c_calls)  # the Python a 1.5x vector env may keep per arm
+        print(
+            f"| {env_id} | {cells} | {ratio:.2f} | {100 * share:.0f} % | {100 * kernel:.0f} % | {100 * c_calls:.0f} % | "
+            f"{1 / kernel:.2f}x | {1 / (kernel + c_calls):.2f}x | {r['call overhead']:.1f} | {python_us:.0f}, {max(left_us, 0.0):.0f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":
