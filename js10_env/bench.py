@@ -488,7 +488,7 @@ _MATRIX_TEXT = {
     ),
     "servo": (
         "What the learning adds: the -v1 policies against the servo alone",
-        "The same criteria against the servo tier (`baseline:freemotion-servo`, `obstacle-servo`, `polishing-force-servo`): "
+        "The same criteria against the servo tier ({servos}): "
         "each task's shipped -v1 settings, thesis gains and integral servo included, with the policy's residual at zero. "
         "Information beside the verdicts above, not a verdict of the issue.",
     ),
@@ -521,7 +521,8 @@ def split_matrix_markdown(records: Sequence[EvalResult], against: str = "thesis"
     if not lines:
         return ""
     title, note = _MATRIX_TEXT[against]
-    return f"#### {title}\n\n" + note + "\n\n" + head + "\n".join(lines) + "\n"
+    servos = ", ".join(f"`{spec}`" for spec in dict.fromkeys(_servo_spec(e) for e in V1_IDS) if spec is not None)
+    return f"#### {title}\n\n" + note.format(servos=servos) + "\n\n" + head + "\n".join(lines) + "\n"
 
 
 def split_verdict_markdown(records: Sequence[EvalResult], against: str = "thesis") -> str:

@@ -6,8 +6,8 @@ std (ddof = 1) and a 95 % Student-t confidence interval of the mean. NaN episode
 force_rmse_N without contact) are left out of that metric, and its record says how many were used
 (``n``). ``policy`` is an object with SB3's ``predict`` or a spec string:
 
-* ``baseline:<variant>``: a thesis baseline of :mod:`js10_env.baselines` (its env_kwargs are
-  used, under explicit ones);
+* ``baseline:<variant>``: a thesis baseline of :mod:`js10_env.baselines`, or a variant of its
+  servo tier (its env_kwargs are used, under explicit ones);
 * ``shipped:<Task>-v<N>/<stem>``: a learned policy shipped with the package
   (:mod:`js10_env.shipped`; ``js10 list`` names them), with the env kwargs it was trained with;
 * the path of a saved SB3 model (``.zip``); a ``<name>.json`` next to it supplies env_kwargs.
