@@ -10,7 +10,9 @@ force_rmse_N without contact) are left out of that metric, and its record says h
   servo tier (its env_kwargs are used, under explicit ones);
 * ``shipped:<Task>-v<N>/<stem>``: a learned policy shipped with the package
   (:mod:`js10_env.shipped`; ``js10 list`` names them), with the env kwargs it was trained with;
-* the path of a saved SB3 model (``.zip``); a ``<name>.json`` next to it supplies env_kwargs.
+* the path of a saved SB3 model (``.zip``) or of a ``js10 train`` run folder (its
+  ``final_model.zip``), run with the env kwargs it was trained with: those of a ``<name>.json``
+  next to it, else those ``js10 train`` wrote into the file, else its run's ``config.yml``.
 
 Baseline variants and shipped policies know their env id, so ``env_id`` / ``--env`` may be left
 out for them. Command line::
@@ -342,8 +344,10 @@ def policy_env_id(spec: str) -> str | None:
 
     if spec.startswith(PREFIX):
         return get_policy(spec).env_id
+    from js10_env.policy_files import recorded_training
+
     path = _model_path(spec)
-    return model_metadata(path).get("env_id") or env_id_for_policy_dir(path)
+    return recorded_training(path)[0] or env_id_for_policy_dir(path)
 
 
 def resolve_policy(spec: str, env_id: str | None) -> ResolvedPolicy:
@@ -377,13 +381,15 @@ def resolve_policy(spec: str, env_id: str | None) -> ResolvedPolicy:
             raise ConfigError(f"policy {spec!r} was trained on {shipped.env_id}, but env is {env_id}")
         model = load_sb3_model(shipped.path, shipped.metadata)
         return ResolvedPolicy(shipped.spec, shipped.env_kwargs, lambda env: model, env_id)
+    from js10_env.policy_files import recorded_training
+
     path = _model_path(spec)
     meta = model_metadata(path)
-    meta_env = meta.get("env_id") or env_id_for_policy_dir(path)
-    if meta.get("env_id") and meta_env != env_id:
-        raise ConfigError(f"policy {spec!r} was trained on {meta_env}, but env is {env_id}")
+    recorded_env, recorded_kwargs = recorded_training(path)  # beside it, in it, or in its run folder's config.yml
+    if recorded_env is not None and recorded_env != env_id:
+        raise ConfigError(f"policy {spec!r} was trained on {recorded_env}, but env is {env_id}")
     model = load_sb3_model(path, meta)
-    return ResolvedPolicy(spec, dict(meta.get("env_kwargs") or {}), lambda env: model, env_id)
+    return ResolvedPolicy(spec, copy.deepcopy(dict(recorded_kwargs)), lambda env: model, env_id)
 
 
 # ---------------------------------------------------------------------------- evaluation

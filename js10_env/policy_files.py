@@ -147,6 +147,20 @@ def check_policy_file(path: str | Path, env_id: str | None, env_kwargs: dict[str
     return PolicyFileInfo(path, recorded_env, obs_shape, act_shape, int(steps) if isinstance(steps, int) else None, ident, sources)
 
 
+def recorded_training(path: str | Path) -> tuple[str | None, dict[str, Any]]:
+    """The env id and env kwargs a policy file was trained with, as recorded beside it
+    (``<stem>.json``), in the file (:data:`IDENTITY_ENTRY`) or in its run folder's ``config.yml``:
+    (None, {}) where nothing is recorded. The file is not checked here (:func:`check_policy_file`)."""
+    path = Path(path)
+    try:
+        with zipfile.ZipFile(path) as zf:
+            ident = json.loads(zf.read(IDENTITY_ENTRY)) if IDENTITY_ENTRY in zf.namelist() else {}
+    except (zipfile.BadZipFile, EOFError, OSError, RuntimeError, ValueError, KeyError):
+        ident = {}
+    ident = ident if isinstance(ident, dict) else {}
+    return next(iter(_recorded_env_ids(path, ident).values()), None), _recorded_env_kwargs(path, ident)
+
+
 def _recorded_env_ids(path: Path, ident: dict[str, Any]) -> dict[str, str]:
     """The env ids recorded for ``path``: in the file, in ``<stem>.json``, in the run's config.yml."""
     out: dict[str, str] = {}

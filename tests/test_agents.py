@@ -336,3 +336,29 @@ def test_init_from_refuses_what_cannot_fit(tmp_path: Path, capsys: pytest.Captur
     for extra, needle in cases:
         assert run_train([*base, *extra]) == 2
         assert needle in capsys.readouterr().err, needle
+
+
+def test_a_run_folder_is_evaluated_with_the_env_kwargs_it_was_trained_with(tmp_path: Path) -> None:
+    """``js10 eval --policy <run folder>`` (and a lone copy of its model) resolve to the env id and
+    env kwargs of training: from the run's config.yml, else from the identity entry in the file;
+    before, a model without a .json beside it ran on the env's defaults, silently."""
+    import shutil
+
+    from js10_env.errors import ConfigError
+    from js10_env.evaluation import policy_env_id, resolve_policy
+
+    small = ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1", "policy_kwargs=dict(net_arch=[16])"]
+    argv = ["--env", "JS10/FreeMotion-v1", "--algo", "ppo", "--n-envs", "1", "--timesteps", "64", "--eval-freq", "0", *QUIET[:3], *small]
+    assert run_train([*argv, "--run-root", str(tmp_path), "--env-kwargs", "residual_scale=0.25", "offset_servo_gain=12.0"]) == 0
+    run_dir = next((tmp_path / "FreeMotion-v1").glob("ppo_seed0_*"))
+    trained = read_config(run_dir)["env_kwargs"]
+    assert trained["offset_servo_gain"] == 12.0 and trained["residual_scale"] == 0.25  # the YAML's, with the two overrides
+    assert policy_env_id(str(run_dir)) == "JS10/FreeMotion-v1"
+    assert resolve_policy(str(run_dir), None).env_kwargs == trained
+    lone = tmp_path / "elsewhere" / "model.zip"  # no .json, no config.yml: the identity entry js10 train wrote
+    lone.parent.mkdir()
+    shutil.copy(run_dir / "final_model.zip", lone)
+    assert policy_env_id(str(lone)) == "JS10/FreeMotion-v1"
+    assert resolve_policy(str(lone), None).env_kwargs == trained
+    with pytest.raises(ConfigError, match="was trained on JS10/FreeMotion-v1"):
+        resolve_policy(str(run_dir), "JS10/FreeMotion-v0")
