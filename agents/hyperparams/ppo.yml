@@ -169,6 +169,11 @@ JS10/ObstacleCircling-v1:
 # shipped:Polishing-v1/ppo_seed0 --gains 0 20, run before it was replaced) it took the force RMSE from 0.344 to 0.079 N
 # on the exact plant, 0.320 to 0.195 nominal, 0.643 to 0.240 randomized and 13.6 to 9.7 on the heavy payload, noisy_ft
 # unchanged (0.74 -> 0.75); the fine-tune from the -v0 policies is then as before.
+# Since 2026-12-19 (third change): every seed fine-tunes the -v0 seed-1 policy (--init-from
+# agents/policies/Polishing/ppo_seed1.zip for seeds 0, 1, 2), the -v0 policy with the lowest impact on the -v1
+# randomized plants on validation seeds 2_000_000.. (python benchmarks/polishing_init_selection.py: 20.2 N against
+# 29.1 and 40.1 N); fine-tuning each seed from its own -v0 policy had kept its approach, and the pooled randomized
+# impact (30.5 N) did not beat the baseline's. docs/agents.md has the numbers.
 JS10/Polishing-v1:
   <<: *ppo-polishing
   n_timesteps: 150000
