@@ -96,13 +96,14 @@ class BaselineVariant:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ConfigError(f"BaselineVariant.gains[{key!r}] must be a finite number >= 0, got {value!r}")
 
-    def make_policy(self, env: gym.Env) -> ThesisPolicy | ZeroResidualPolicy:
+    def make_policy(self, env: gym.Env) -> ThesisPolicy:
         return ThesisPolicy(env, **self.gains)
 
 
-class ZeroResidualPolicy:
+class ZeroResidualPolicy(ThesisPolicy):
     """The zero action of an env in residual mode: the env then applies its residual base's own
-    action (the thesis action of ``residual_base``) with the servos of its ``env_kwargs``."""
+    action (the thesis action of ``residual_base``) with the servos of its ``env_kwargs``
+    (``predict`` as :class:`ThesisPolicy`'s, with that fixed action)."""
 
     def __init__(self, env: gym.Env) -> None:
         if getattr(env.unwrapped, "residual_base", None) is None:
@@ -110,14 +111,6 @@ class ZeroResidualPolicy:
         self.action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
         self.observation_space = env.observation_space
         self.action_space = env.action_space
-
-    def predict(
-        self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None, deterministic: bool = True
-    ) -> tuple[np.ndarray, None]:
-        obs = np.asarray(observation)
-        if obs.ndim == 2:  # a batch from a vector env
-            return np.zeros((obs.shape[0], *self.action.shape), dtype=self.action.dtype), None
-        return self.action.copy(), None
 
 
 SERVO_GAINS: tuple[str, ...] = ("offset_servo_gain", "force_servo_gain")
