@@ -15,7 +15,9 @@ inputs and outputs, bookkeeping, observation, reward, info) and MuJoCo's functio
 Python (the ``mj_forward`` of the F/T reading, the clearance's ``mj_geomDistance``). Batching all the
 Python away could speed a step up by at most ``step / compiled``; with MuJoCo's per-arm C calls kept,
 which batching does not remove, by ``step / (compiled + MuJoCo calls)``. These bound what any
-in-process vector env of these envs can gain on one core.
+in-process vector env of these envs can gain on one core. The last two columns time the same compiled
+work per env step in one env and in the native vector env (whose N arms share the caches), and give the
+bound again with the vector env's cost of it.
 
 Run: python benchmarks/bench_vector.py [--env ID ...] [--num-envs 16] [--steps 4000] [--repeats 3] [--markdown]
 (``--steps``: env steps per variant and round, spread over the N envs.)
@@ -147,19 +149,51 @@ def call_overhead_us(env_id: str, calls: int = 20000) -> float:
     return (time.perf_counter() - t0) / calls * 1e6
 
 
+def compiled_cost_us(env_id: str, n: int, steps: int) -> tuple[float, float]:
+    """Microseconds per env step inside ``sim_loop.run_physics_steps`` (the same compiled work per
+    arm) in one env and in the native vector env of ``n`` arms. The vector env's arms share the
+    caches: ``n`` models, datas and workspaces make a larger working set, so the same compiled work
+    per arm may cost more there, and the bounds above (from one env's shares) are then optimistic."""
+    from js10_env import physics as physics_module
+
+    compiled, spent = physics_module.run_physics_steps, [0.0]
+    physics_module.run_physics_steps = _timed(compiled, spent)
+    try:
+        rng = np.random.default_rng(2)
+        env = gym.make(env_id)
+        _random_steps(env, steps, rng)
+        env.close()
+        single, spent[0] = spent[0] / steps, 0.0
+        venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+        venv.reset(seed=0)
+        rounds = max(1, steps // n)
+        for _ in range(rounds):
+            venv.step(rng.uniform(-1.0, 1.0, venv.action_space.shape))
+        venv.close()
+        native = spent[0] / (rounds * n)
+    finally:
+        physics_module.run_physics_steps = compiled
+    return single * 1e6, native * 1e6
+
+
 def measure(env_id: str, n: int, steps: int, repeats: int) -> dict[str, float]:
     """Median env steps/s per variant over the interleaved rounds, and the physics share."""
     rng = np.random.default_rng(0)
     _single(env_id, 200, rng)  # warm: kernels compiled, caches hot
     rates: dict[str, list[float]] = {"single": [], f"native {n}": [], f"sync {n}": [], f"sb3 dummy {n}": []}
+    compiled_us: dict[str, list[float]] = {"single": [], "native": []}
     for _ in range(repeats):
         rates["single"].append(_single(env_id, steps, rng))
         rates[f"native {n}"].append(_vector(env_id, "native", n, steps, rng))
         rates[f"sync {n}"].append(_vector(env_id, "sync", n, steps, rng))
         rates[f"sb3 dummy {n}"].append(_vector(env_id, "sb3", n, steps, rng))
+        single_us, native_us = compiled_cost_us(env_id, n, steps)
+        compiled_us["single"].append(single_us)
+        compiled_us["native"].append(native_us)
     out = {k: statistics.median(v) for k, v in rates.items()}
     out["physics share"], out["compiled share"], out["mujoco share"] = physics_share(env_id, steps)
     out["call overhead"] = call_overhead_us(env_id)
+    out["compiled us single"], out["compiled us native"] = (statistics.median(v) for v in compiled_us.values())
     return out
 
 
@@ -180,9 +214,10 @@ def main() -> None:
     print(
         f"| env id | {head} | native / single | PhysicsLoop.run share | compiled-call share | MuJoCo calls from Python | "
         "bound: all Python batched away | bound: all Python batched away, MuJoCo's calls kept | one compiled call, no steps (µs) | "
-        "Python per step, and what of it may remain at 1.5x (µs) |"
+        "Python per step, and what of it may remain at 1.5x (µs) | compiled work per env step, single / native N (µs) | "
+        "bound with the native env's compiled cost |"
     )
-    print("|---|" + "---:|" * (len(cols) + 8))
+    print("|---|" + "---:|" * (len(cols) + 10))
     for env_id in ids:
         r = measure(env_id, n, args.steps, args.repeats)
         share, kernel, c_calls = r["physics share"], r["compiled share"], r["mujoco share"]
@@ -191,9 +226,11 @@ def main() -> None:
         step_us = 1e6 / r["single"]
         python_us = step_us * (1.0 - kernel - c_calls)
         left_us = step_us / 1.5 - step_us * (kernel + c_calls)  # the Python a 1.5x vector env may keep per arm
+        single_us, native_us = r["compiled us single"], r["compiled us native"]
         print(
             f"| {env_id} | {cells} | {ratio:.2f} | {100 * share:.0f} % | {100 * kernel:.0f} % | {100 * c_calls:.0f} % | "
-            f"{1 / kernel:.2f}x | {1 / (kernel + c_calls):.2f}x | {r['call overhead']:.1f} | {python_us:.0f}, {max(left_us, 0.0):.0f} |",
+            f"{1 / kernel:.2f}x | {1 / (kernel + c_calls):.2f}x | {r['call overhead']:.1f} | {python_us:.0f}, {max(left_us, 0.0):.0f} | "
+            f"{single_us:.0f} / {native_us:.0f} | {step_us / (native_us + step_us * c_calls):.2f}x |",
             flush=True,
         )
 
