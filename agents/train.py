@@ -71,11 +71,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import functools
 import importlib.metadata
 import json
-import math
 import multiprocessing
 import os
 import platform
@@ -88,6 +86,7 @@ import time
 import warnings
 import zipfile
 from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -478,130 +477,10 @@ def _close(env: VecEnv | None) -> None:
 # ---------------------------------------------------------------------------- callbacks
 @functools.cache
 def _callback_classes() -> dict[str, type]:
-    """The callback classes (built lazily: they subclass SB3 classes)."""
-    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
-
-    def _floats(metrics: Mapping[str, Any]) -> dict[str, float]:
-        out: dict[str, float] = {}
-        for k, v in metrics.items():
-            try:
-                out[k] = float(v)
-            except (TypeError, ValueError):
-                continue
-        return out
-
-    class EpisodeMetricsCallback(BaseCallback):
-        """Logs the mean of each training episode's ``info["episode_metrics"]`` as ``metrics/<name>``."""
-
-        def _on_step(self) -> bool:
-            for info, done in zip(self.locals.get("infos", ()), self.locals.get("dones", ()), strict=False):
-                if done and isinstance(info.get("episode_metrics"), Mapping):
-                    for k, v in _floats(info["episode_metrics"]).items():
-                        self.logger.record_mean(f"metrics/{k}", v)
-            return True
-
-    class CurveEvalCallback(EvalCallback):
-        """EvalCallback that also logs ``eval/<metric>`` means and writes ``eval_curve.csv``."""
-
-        def __init__(self, *args: Any, csv_path: Path, identity: Mapping[str, Any] | None = None, **kwargs: Any) -> None:
-            super().__init__(*args, **kwargs)
-            self.identity = identity
-            """Written into best_model.zip each time it is saved."""
-            self.csv_path = Path(csv_path)
-            self.rows: list[dict[str, float]] = []
-            self._metrics: list[dict[str, float]] = []
-
-        def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
-            super()._log_success_callback(locals_, globals_)
-            info = locals_["info"]
-            if locals_["done"] and isinstance(info.get("episode_metrics"), Mapping):
-                metrics = _floats(info["episode_metrics"])
-                self._metrics.append(metrics)
-                for k, v in metrics.items():
-                    self.logger.record_mean(f"eval/{k}", v)
-
-        def _on_step(self) -> bool:
-            n_before = len(self.evaluations_timesteps)
-            best_before = self.best_mean_reward
-            self._metrics = []
-            result = super()._on_step()
-            if self.best_mean_reward != best_before and self.best_model_save_path is not None:
-                with _sigint_deferred():
-                    _stamp(Path(self.best_model_save_path) / "best_model.zip", self.identity)
-            if len(self.evaluations_timesteps) > n_before:
-                rewards = self.evaluations_results[-1]
-                lengths = self.evaluations_length[-1]
-                row: dict[str, float] = {
-                    "timesteps": int(self.evaluations_timesteps[-1]),
-                    "mean_reward": float(sum(rewards) / len(rewards)),
-                    "std_reward": float(_std(rewards)),
-                    "mean_ep_length": float(sum(lengths) / len(lengths)),
-                }
-                if self._is_success_buffer:
-                    row["success_rate"] = float(sum(map(float, self._is_success_buffer)) / len(self._is_success_buffer))
-                keys = sorted({k for m in self._metrics for k in m})
-                for k in keys:
-                    vals = [m[k] for m in self._metrics if k in m]
-                    row[f"mean_{k}"] = float(sum(vals) / len(vals))
-                self.rows.append(row)
-                self.write_csv()
-            return result
-
-        def restore(self, run_dir: Path, until: int) -> None:
-            """Go on from the run's own evaluations up to ``until`` timesteps (a resume in the run
-            folder): evaluations.npz, eval_curve.csv and the best mean reward; later ones (after
-            the checkpoint) are dropped."""
-            import numpy as np
-
-            npz = run_dir / "evaluations.npz"
-            if npz.is_file():
-                with np.load(npz) as saved:
-                    keep = [i for i, t in enumerate(saved["timesteps"]) if int(t) <= until]
-                    self.evaluations_timesteps = [int(saved["timesteps"][i]) for i in keep]
-                    self.evaluations_results = [[float(x) for x in saved["results"][i]] for i in keep]
-                    self.evaluations_length = [[int(x) for x in saved["ep_lengths"][i]] for i in keep]
-                    if "successes" in saved.files:
-                        self.evaluations_successes = [[bool(x) for x in saved["successes"][i]] for i in keep if i < len(saved["successes"])]
-                if self.evaluations_results:
-                    self.best_mean_reward = max(sum(r) / len(r) for r in self.evaluations_results)
-            if self.csv_path.is_file():
-                with open(self.csv_path, newline="") as fh:
-                    self.rows = [row for row in csv.DictReader(fh) if float(row.get("timesteps") or 0) <= until]
-
-        def write_csv(self) -> None:
-            fields: list[str] = []
-            for row in self.rows:
-                fields.extend(k for k in row if k not in fields)
-            with open(self.csv_path, "w", newline="") as fh:
-                writer = csv.DictWriter(fh, fieldnames=fields, restval="")
-                writer.writeheader()
-                writer.writerows(self.rows)
-
-    class LatestBufferCheckpointCallback(CheckpointCallback):
-        """CheckpointCallback that keeps only the latest checkpoint's replay buffer (each is ~100 MB),
-        writes the identity entry into each checkpoint and holds Ctrl-C while it saves."""
-
-        identity: Mapping[str, Any] | None = None
-
-        def _on_step(self) -> bool:
-            saving = self.n_calls % self.save_freq == 0
-            with _sigint_deferred():  # no half-written checkpoint on Ctrl-C
-                result = super()._on_step()
-                if saving:
-                    _stamp(self._checkpoint_path(extension="zip"), self.identity)
-            if saving and self.save_replay_buffer:
-                latest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
-                for old in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*_steps.pkl"):
-                    if old != latest:
-                        old.unlink(missing_ok=True)
-            return result
+    """The callback classes (:mod:`js10_env.agents.callbacks`, imported here: they subclass SB3's)."""
+    from js10_env.agents.callbacks import CurveEvalCallback, EpisodeMetricsCallback, LatestBufferCheckpointCallback
 
     return {"metrics": EpisodeMetricsCallback, "eval": CurveEvalCallback, "checkpoint": LatestBufferCheckpointCallback}
-
-
-def _std(values: Sequence[float]) -> float:
-    mean = sum(values) / len(values)
-    return math.sqrt(sum((v - mean) ** 2 for v in values) / len(values))
 
 
 # ---------------------------------------------------------------------------- files
@@ -831,40 +710,319 @@ def load_model(path: str | Path, device: str = "cpu", env: gym.Env | VecEnv | No
 
 
 # ---------------------------------------------------------------------------- training
-def _equivalent_command(
-    env_id: str,
-    algo: str,
-    seed: int,
-    timesteps: int,
-    n_envs: int,
-    overrides: Mapping[str, Any],
-    env_kwargs_cli: Mapping[str, Any],
-    run_root: Path,
-    resume: Path | None,
-    eval_freq: int,
-    eval_episodes: int,
-    checkpoint_freq: int,
-    device: str,
-    torch_threads: int | None,
-    vec: str = "auto",
-    init_from: Path | None = None,
-) -> str:
-    parts = ["js10", "train", "--env", env_id, "--algo", algo, "--seed", str(seed), "--timesteps", str(timesteps), "--n-envs", str(n_envs)]
-    if vec != "auto":
-        parts += ["--vec", vec]
-    if overrides:
-        parts += ["--hyperparams", *(f"{k}={_inline(v)}" for k, v in overrides.items())]
-    if env_kwargs_cli:
-        parts += ["--env-kwargs", *(f"{k}={_inline(v)}" for k, v in env_kwargs_cli.items())]
-    parts += ["--run-root", str(run_root), "--eval-freq", str(eval_freq), "--eval-episodes", str(eval_episodes), "--checkpoint-freq", str(checkpoint_freq)]
-    if resume is not None:
-        parts += ["--resume", str(resume)]
-    if init_from is not None:
-        parts += ["--init-from", str(init_from)]
-    parts += ["--device", device]
-    if torch_threads != 1:
-        parts += ["--torch-threads", str(torch_threads or 0)]
+@dataclass(frozen=True)
+class _Request:
+    """What ``train`` was asked for, checked (the arguments of :func:`train`)."""
+
+    env_id: str
+    algo: str
+    seed: int
+    overrides: dict[str, Any]
+    env_kwargs_cli: dict[str, Any]
+    run_root: Path
+    eval_freq: int
+    eval_episodes: int
+    checkpoint_freq: int
+    device: str
+    torch_threads: int | None
+    vec: str
+    init_path: Path | None
+    resume_path: Path | None
+    source: dict[str, Any] | None
+    """The resumed run's config.yml (None for a new run or a checkpoint without one)."""
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The resolved hyperparameters of a run: YAML entry (or the resumed run's) <- overrides <- arguments."""
+
+    hyperparams: dict[str, Any]
+    hyperparams_from: str
+    total: int
+    n_envs: int
+    env_kwargs: dict[str, Any]
+    policy: str
+
+
+def _equivalent_command(request: _Request, total: int, n_envs: int) -> str:
+    """The ``js10 train`` command line that repeats the run."""
+    r = request
+    parts = ["js10", "train", "--env", r.env_id, "--algo", r.algo, "--seed", str(r.seed), "--timesteps", str(total), "--n-envs", str(n_envs)]
+    if r.vec != "auto":
+        parts += ["--vec", r.vec]
+    if r.overrides:
+        parts += ["--hyperparams", *(f"{k}={_inline(v)}" for k, v in r.overrides.items())]
+    if r.env_kwargs_cli:
+        parts += ["--env-kwargs", *(f"{k}={_inline(v)}" for k, v in r.env_kwargs_cli.items())]
+    parts += ["--run-root", str(r.run_root), "--eval-freq", str(r.eval_freq), "--eval-episodes", str(r.eval_episodes)]
+    parts += ["--checkpoint-freq", str(r.checkpoint_freq)]
+    if r.resume_path is not None:
+        parts += ["--resume", str(r.resume_path)]
+    if r.init_path is not None:
+        parts += ["--init-from", str(r.init_path)]
+    parts += ["--device", r.device]
+    if r.torch_threads != 1:
+        parts += ["--torch-threads", str(r.torch_threads or 0)]
     return shlex.join(parts)
+
+
+def _check_resume(resume: str | Path, env_id: str, algo: str, overrides: Mapping[str, Any]) -> tuple[Path, dict[str, Any] | None]:
+    """The checkpoint to resume from, checked, and its run's config.yml (None without one)."""
+    resume_path = Path(resume).resolve()
+    if not resume_path.is_file():
+        raise TrainConfigError(f"--resume: no checkpoint at {resume_path}")
+    from js10_env.policy_files import PolicyFileError, check_policy_file
+
+    try:  # intact, an SB3 model, trained on env_id (its identity entry, .json, config.yml)
+        check_policy_file(resume_path, env_id)  # spaces against the env made with the kwargs it was trained with
+    except PolicyFileError as exc:
+        raise TrainConfigError(f"--resume: {exc}") from None
+    saved_algo = detect_algo(resume_path)
+    if saved_algo is not None and saved_algo != algo:
+        raise TrainConfigError(f"--resume: {resume_path.name} was trained with {saved_algo}, not --algo {algo}")
+    if not _zip_data(resume_path):
+        raise TrainConfigError(f"--resume: {resume_path} is not an SB3 model zip")
+    source = _source_config(resume_path)
+    if source is not None and source.get("env_id") not in (None, env_id):
+        raise TrainConfigError(f"--resume: {resume_path.name} was trained on {source['env_id']}, not --env {env_id}")
+    extra = sorted(set(overrides) - _RESUME_KEYS)
+    if extra:
+        raise TrainConfigError(f"--hyperparams: {', '.join(extra)} cannot be changed on --resume (the model keeps its checkpoint's hyperparameters)")
+    return resume_path, source
+
+
+def _request(
+    env_id: str, algo: str, seed: int, hyperparams: Mapping[str, Any] | None, env_kwargs: Mapping[str, Any] | None, run_root: str | Path,
+    resume: str | Path | None, eval_freq: int, eval_episodes: int, checkpoint_freq: int, device: str, torch_threads: int | None, vec: str,
+    init_from: str | Path | None,
+) -> _Request:  # fmt: skip
+    """The arguments of :func:`train`, checked; raises :class:`TrainConfigError` naming the bad one."""
+    _check_env_id(env_id)
+    for name, value in (("--eval-freq", eval_freq), ("--checkpoint-freq", checkpoint_freq)):
+        if value < 0:
+            raise TrainConfigError(f"{name}: must be >= 0, got {value}")
+    if eval_episodes < 1:
+        raise TrainConfigError(f"--eval-episodes: must be >= 1, got {eval_episodes}")
+    if vec not in VEC_KINDS:
+        raise TrainConfigError(f"--vec: must be one of {list(VEC_KINDS)}, got {vec!r}")
+    init_path = check_init_from(init_from, algo) if init_from is not None else None
+    if init_path is not None and resume is not None:
+        raise TrainConfigError("--init-from: not with --resume (a resume goes on from its checkpoint's weights)")
+    overrides = dict(hyperparams or {})
+    resume_path, source = _check_resume(resume, env_id, algo, overrides) if resume is not None else (None, None)
+    return _Request(
+        env_id, algo, seed, overrides, dict(env_kwargs or {}), Path(run_root), eval_freq, eval_episodes, checkpoint_freq, device,
+        torch_threads, vec, init_path, resume_path, source,
+    )  # fmt: skip
+
+
+def _plan(request: _Request, timesteps: int | None, n_envs: int | None) -> _Plan:
+    """Resolve the hyperparameters (YAML entry or the resumed run's <- overrides <- explicit
+    arguments) and check the run's size and seeds."""
+    source, resume_path = request.source, request.resume_path
+    if source is not None and isinstance(source.get("hyperparams"), dict):
+        resolved = dict(source["hyperparams"])
+        resolved.setdefault("n_timesteps", source.get("total_timesteps"))
+        resolved.setdefault("n_envs", source.get("n_envs"))
+        resolved.setdefault("env_kwargs", source.get("env_kwargs") or {})
+        hyperparams_from = f"{_source_config_path(resume_path)} (the resumed run; the model keeps its checkpoint's values)"  # type: ignore[arg-type]
+    else:
+        resolved = load_hyperparams(request.env_id, request.algo)
+        hyperparams_from = _hyperparams_origin(request.env_id, request.algo)
+        if resume_path is not None:
+            hyperparams_from = f"checkpoint {resume_path} (no config.yml next to it; hyperparams below are the YAML's and may differ)"
+    resolved.update(request.overrides)
+    fallback = FALLBACK_HYPERPARAMS[request.algo]["n_timesteps"]
+    total = int(timesteps if timesteps is not None else resolved.pop("n_timesteps", None) or fallback)
+    resolved.pop("n_timesteps", None)
+    n_envs = int(n_envs if n_envs is not None else resolved.pop("n_envs", None) or 1)
+    resolved.pop("n_envs", None)
+    yaml_env_kwargs = resolved.pop("env_kwargs", None) or {}
+    if not isinstance(yaml_env_kwargs, Mapping):
+        raise TrainConfigError(f"env_kwargs must be a mapping, got {yaml_env_kwargs!r}")
+    policy = resolved.setdefault("policy", "MlpPolicy")
+    if total < 1:
+        raise TrainConfigError(f"--timesteps: must be >= 1, got {total}")
+    if n_envs < 1:
+        raise TrainConfigError(f"--n-envs: must be >= 1, got {n_envs}")
+    if resume_path is not None and int(_zip_data(resume_path).get("num_timesteps", 0)) >= total:
+        raise TrainConfigError(f"--timesteps: {resume_path.name} is already at {_zip_data(resume_path)['num_timesteps']} >= {total} timesteps")
+    seed = request.seed
+    if seed < 0 or seed + n_envs - 1 >= EVAL_SEED_OFFSET:
+        raise TrainConfigError(
+            f"--seed: training seeds {seed}..{seed + n_envs - 1} must lie in [0, {EVAL_SEED_OFFSET}) "
+            f"(evaluation uses seed + {EVAL_SEED_OFFSET}; the scoring harness's seeds start at {SCORING_SEED_START})"
+        )
+    return _Plan(resolved, hyperparams_from, total, n_envs, {**yaml_env_kwargs, **request.env_kwargs_cli}, policy)
+
+
+def _build_model(request: _Request, plan: _Plan, train_env: VecEnv, model_kwargs: dict[str, Any], verbose: int) -> tuple[Any, Path | None, int]:
+    """A new model (from ``--init-from``'s weights if given) or the resumed checkpoint; returns
+    (model, the replay buffer loaded on resume or None, observation entries added by a widening)."""
+    cls, algo, seed = _algo_class(request.algo), request.algo, request.seed
+    if request.resume_path is None:
+        try:
+            model = cls(plan.policy, train_env, seed=seed, device=request.device, verbose=verbose, **model_kwargs)
+        except (TypeError, ValueError, AssertionError, KeyError) as exc:
+            raise TrainConfigError(f"--hyperparams: {algo} rejects the resolved hyperparameters {plan.hyperparams}: {exc!r}") from None
+        widened = _load_initial_weights(model, request.init_path, request.device) if request.init_path is not None else 0
+        return model, None, widened
+    model = cls.load(request.resume_path, env=train_env, device=request.device)
+    model.set_random_seed(seed)
+    model.verbose = verbose
+    replay_buffer = None
+    if algo in OFF_POLICY:
+        replay_buffer = find_replay_buffer(request.resume_path)
+        if replay_buffer is not None:
+            model.load_replay_buffer(replay_buffer)
+        else:
+            warnings.warn(f"--resume: no replay buffer next to {request.resume_path}; {algo} continues with an empty buffer", stacklevel=3)
+    return model, replay_buffer, 0
+
+
+def _run_config(request: _Request, plan: _Plan, run_dir: Path, widened: int, torch_threads: int) -> dict[str, Any]:
+    """config.yml of a new run (or of this segment of a resumed one, before :func:`_continued_config`)."""
+    r = request
+    return {
+        "env_id": r.env_id,
+        "algo": r.algo,
+        "seed": r.seed,
+        "total_timesteps": plan.total,
+        "n_envs": plan.n_envs,
+        "vec": r.vec,
+        "device": r.device,
+        "hyperparams": plan.hyperparams,
+        "hyperparams_overrides": r.overrides,
+        "hyperparams_from": plan.hyperparams_from,
+        "env_kwargs": plan.env_kwargs,
+        "training_env_seeds": [r.seed, r.seed + plan.n_envs - 1],
+        "eval": {"freq": r.eval_freq, "episodes": r.eval_episodes, "seed": r.seed + EVAL_SEED_OFFSET, "deterministic": True} if r.eval_freq else None,
+        "checkpoint_freq": r.checkpoint_freq,
+        "resumed_from": str(r.resume_path) if r.resume_path is not None else None,
+        "initialized_from": str(r.init_path) if r.init_path is not None else None,
+        "initialized_observation_added": widened,
+        "run_dir": str(run_dir),
+        "started_at": datetime.now().isoformat(timespec="seconds"),
+        "host": platform.node(),
+        "torch_threads": torch_threads,
+        "git_commit": _git_commit(),
+        "versions": _versions(),
+    }
+
+
+def _continued_config(config: dict[str, Any], source: dict[str, Any], resume_path: Path, start_steps: int) -> tuple[dict[str, Any], float]:
+    """A resumed run's config.yml: the run's own entries kept, this segment added to ``resumes``;
+    and the wall time of the earlier segments."""
+    previous_outcome = source.get("outcome") or {}
+    resumes = list(source.get("resumes") or [])
+    resumes.append({
+        "from": str(resume_path), "at_timesteps": start_steps, "total_timesteps": config["total_timesteps"], "seed": config["seed"],
+        "n_envs": config["n_envs"], "started_at": config["started_at"], "previous_outcome": previous_outcome or None,
+    })  # fmt: skip
+    kept = {k: source[k] for k in ("seed", "hyperparams", "hyperparams_overrides", "hyperparams_from", "started_at") if k in source}
+    merged = {**source, **config, **kept, "resumes": resumes}
+    merged.pop("outcome", None)
+    return merged, float(previous_outcome.get("wall_time_s") or 0.0)
+
+
+def _write_command(run_dir: Path, request: _Request, plan: _Plan, command: str | None, in_place: bool, start_steps: int, started_at: str) -> None:
+    """command.txt: the working folder, the command line and the equivalent ``js10 train`` command
+    (appended to the run's file on an in-place resume)."""
+    argv = command if command is not None else shlex.join([sys.executable, *sys.argv])
+    equivalent = _equivalent_command(request, plan.total, plan.n_envs)
+    record = f"# cwd\ncd {shlex.quote(os.getcwd())}\n# command line\n{argv}\n# equivalent js10 command\n{equivalent}\n"
+    if in_place:
+        with open(run_dir / "command.txt", "a") as fh:
+            fh.write(f"# resumed from {request.resume_path} at {start_steps} timesteps ({started_at})\n{record}")
+    else:
+        (run_dir / "command.txt").write_text(record)
+
+
+def _set_logger(model: Any, tb_dir: Path, verbose: int, in_place: bool, start_steps: int) -> None:
+    """stdout (with ``verbose``), CSV and TensorBoard output in ``tb/``; an in-place resume keeps the
+    earlier segments' progress.csv and writes its own ``progress_from_<steps>_steps.csv``."""
+    from stable_baselines3.common.logger import CSVOutputFormat, Logger, configure, make_output_format
+
+    formats = ["stdout", "csv", "tensorboard"] if verbose else ["csv", "tensorboard"]
+    if in_place:
+        tb_dir.mkdir(exist_ok=True)
+        outputs = [make_output_format(f, str(tb_dir)) for f in formats if f != "csv"]
+        outputs.append(CSVOutputFormat(str(tb_dir / f"progress_from_{start_steps}_steps.csv")))
+        model.set_logger(Logger(str(tb_dir), outputs))
+    else:
+        model.set_logger(configure(str(tb_dir), formats))
+
+
+def _callbacks(
+    request: _Request, n_envs: int, run_dir: Path, eval_env: VecEnv | None, identity: dict[str, Any], in_place: bool, start_steps: int,
+    verbose: int, extra: Sequence[BaseCallback] | None,
+) -> list[BaseCallback]:  # fmt: skip
+    """The run's callbacks: episode metrics, checkpoints, the evaluation curve, then ``extra``."""
+    classes = _callback_classes()
+    algo, ckpt_dir = request.algo, run_dir / "checkpoints"
+    callbacks: list[BaseCallback] = [classes["metrics"]()]
+    if request.checkpoint_freq:
+        checkpoints = classes["checkpoint"](
+            save_freq=max(request.checkpoint_freq // n_envs, 1), save_path=str(ckpt_dir), name_prefix=algo, save_replay_buffer=algo in OFF_POLICY
+        )
+        checkpoints.identity = identity
+        callbacks.append(checkpoints)
+    else:
+        ckpt_dir.mkdir(exist_ok=True)
+    if eval_env is not None:
+        evaluator = classes["eval"](
+            eval_env, csv_path=run_dir / "eval_curve.csv", n_eval_episodes=request.eval_episodes, eval_freq=max(request.eval_freq // n_envs, 1),
+            log_path=str(run_dir), best_model_save_path=str(run_dir), deterministic=True, verbose=verbose, identity=identity,
+        )  # fmt: skip
+        if in_place:
+            evaluator.restore(run_dir, start_steps)
+        callbacks.append(evaluator)
+    callbacks.extend(extra or ())
+    return callbacks
+
+
+def _outcome(status: str, model: Any, model_file: Path, run_dir: Path, algo: str, wall: float, previous_wall: float, start_steps: int,
+             replay_buffer: Path | None) -> dict[str, Any]:  # fmt: skip
+    """config.yml's ``outcome`` entry for a run that ended with ``status`` after ``wall`` seconds."""
+    return {
+        "status": status,
+        "num_timesteps": int(model.num_timesteps),
+        "wall_time_s": round(previous_wall + wall, 1),  # every segment of the run
+        "env_steps_per_s": round((model.num_timesteps - start_steps) / wall, 1) if wall > 0 else None,
+        "model": str(model_file),
+        "replay_buffer": str(run_dir / "interrupted_replay_buffer.pkl") if status == "interrupted" and algo in OFF_POLICY else None,
+        "resumed_replay_buffer": str(replay_buffer) if replay_buffer else None,
+        "best_model": str(run_dir / "best_model.zip") if (run_dir / "best_model.zip").exists() else None,
+        "finished_at": datetime.now().isoformat(timespec="seconds"),
+    }
+
+
+def _learn(model: Any, request: _Request, plan: _Plan, run_dir: Path, config: dict[str, Any], callbacks: list[BaseCallback], progress: bool,
+           identity: dict[str, Any], previous_wall: float, replay_buffer: Path | None) -> None:  # fmt: skip
+    """``model.learn`` to the run's total, then final_model.zip and the outcome in config.yml; on
+    Ctrl-C interrupted_model.zip (and the replay buffer) before :class:`TrainingInterrupted`."""
+    algo, start_steps, t0 = request.algo, int(model.num_timesteps), time.perf_counter()
+
+    def finish(status: str, model_file: Path) -> None:
+        config["outcome"] = _outcome(status, model, model_file, run_dir, algo, time.perf_counter() - t0, previous_wall, start_steps, replay_buffer)
+        _write_yaml(run_dir / "config.yml", config)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
+            reset = request.resume_path is None
+            model.learn(total_timesteps=plan.total - model.num_timesteps, callback=callbacks, progress_bar=progress, reset_num_timesteps=reset)
+    except KeyboardInterrupt:
+        model_file = run_dir / "interrupted_model.zip"
+        with _sigint_ignored():  # a second Ctrl-C must not leave half-written files
+            _save_model(model, model_file, identity)
+            if algo in OFF_POLICY:
+                model.save_replay_buffer(run_dir / "interrupted_replay_buffer.pkl")
+            finish("interrupted", model_file)
+        raise TrainingInterrupted(run_dir, model_file, int(model.num_timesteps)) from None
+    model_file = run_dir / "final_model.zip"
+    _save_model(model, model_file, identity)
+    finish("completed", model_file)
 
 
 def train(
@@ -901,263 +1059,57 @@ def train(
     folder is made, and :class:`TrainingInterrupted` on Ctrl-C, after saving ``interrupted_model.zip``.
     """
     algo = algo.lower()
-    cls = _algo_class(algo)
-    _check_env_id(env_id)
-    overrides = dict(hyperparams or {})
-    env_kwargs_cli = dict(env_kwargs or {})
-    run_root = Path(run_root)
-    for name, value in (("--eval-freq", eval_freq), ("--checkpoint-freq", checkpoint_freq)):
-        if value < 0:
-            raise TrainConfigError(f"{name}: must be >= 0, got {value}")
-    if eval_episodes < 1:
-        raise TrainConfigError(f"--eval-episodes: must be >= 1, got {eval_episodes}")
-    if vec not in VEC_KINDS:
-        raise TrainConfigError(f"--vec: must be one of {list(VEC_KINDS)}, got {vec!r}")
-
-    init_path = check_init_from(init_from, algo) if init_from is not None else None
-    if init_path is not None and resume is not None:
-        raise TrainConfigError("--init-from: not with --resume (a resume goes on from its checkpoint's weights)")
-    resume_path: Path | None = None
-    source: dict[str, Any] | None = None
-    if resume is not None:
-        resume_path = Path(resume).resolve()
-        if not resume_path.is_file():
-            raise TrainConfigError(f"--resume: no checkpoint at {resume_path}")
-        from js10_env.policy_files import PolicyFileError, check_policy_file
-
-        try:  # intact, an SB3 model, trained on env_id (its identity entry, .json, config.yml)
-            check_policy_file(resume_path, env_id)  # spaces against the env made with the kwargs it was trained with
-        except PolicyFileError as exc:
-            raise TrainConfigError(f"--resume: {exc}") from None
-        saved_algo = detect_algo(resume_path)
-        if saved_algo is not None and saved_algo != algo:
-            raise TrainConfigError(f"--resume: {resume_path.name} was trained with {saved_algo}, not --algo {algo}")
-        if not _zip_data(resume_path):
-            raise TrainConfigError(f"--resume: {resume_path} is not an SB3 model zip")
-        source = _source_config(resume_path)
-        if source is not None and source.get("env_id") not in (None, env_id):
-            raise TrainConfigError(f"--resume: {resume_path.name} was trained on {source['env_id']}, not --env {env_id}")
-        extra = sorted(set(overrides) - _RESUME_KEYS)
-        if extra:
-            raise TrainConfigError(f"--hyperparams: {', '.join(extra)} cannot be changed on --resume (the model keeps its checkpoint's hyperparameters)")
-
-    # Resolve hyperparameters: YAML entry (or the source run's) <- overrides <- explicit arguments.
-    if source is not None and isinstance(source.get("hyperparams"), dict):
-        resolved = dict(source["hyperparams"])
-        resolved.setdefault("n_timesteps", source.get("total_timesteps"))
-        resolved.setdefault("n_envs", source.get("n_envs"))
-        resolved.setdefault("env_kwargs", source.get("env_kwargs") or {})
-        hyperparams_from = f"{_source_config_path(resume_path)} (the resumed run; the model keeps its checkpoint's values)"
-    else:
-        resolved = load_hyperparams(env_id, algo)
-        hyperparams_from = _hyperparams_origin(env_id, algo)
-        if resume_path is not None:
-            hyperparams_from = f"checkpoint {resume_path} (no config.yml next to it; hyperparams below are the YAML's and may differ)"
-    resolved.update(overrides)
-    total = int(timesteps if timesteps is not None else resolved.pop("n_timesteps", None) or FALLBACK_HYPERPARAMS[algo]["n_timesteps"])
-    resolved.pop("n_timesteps", None)
-    n_envs = int(n_envs if n_envs is not None else resolved.pop("n_envs", None) or 1)
-    resolved.pop("n_envs", None)
-    yaml_env_kwargs = resolved.pop("env_kwargs", None) or {}
-    if not isinstance(yaml_env_kwargs, Mapping):
-        raise TrainConfigError(f"env_kwargs must be a mapping, got {yaml_env_kwargs!r}")
-    merged_env_kwargs = {**yaml_env_kwargs, **env_kwargs_cli}
-    policy = resolved.setdefault("policy", "MlpPolicy")
-    if total < 1:
-        raise TrainConfigError(f"--timesteps: must be >= 1, got {total}")
-    if n_envs < 1:
-        raise TrainConfigError(f"--n-envs: must be >= 1, got {n_envs}")
-    if resume_path is not None and int(_zip_data(resume_path).get("num_timesteps", 0)) >= total:
-        raise TrainConfigError(f"--timesteps: {resume_path.name} is already at {_zip_data(resume_path)['num_timesteps']} >= {total} timesteps")
-    if seed < 0 or seed + n_envs - 1 >= EVAL_SEED_OFFSET:
-        raise TrainConfigError(
-            f"--seed: training seeds {seed}..{seed + n_envs - 1} must lie in [0, {EVAL_SEED_OFFSET}) "
-            f"(evaluation uses seed + {EVAL_SEED_OFFSET}; the scoring harness's seeds start at {SCORING_SEED_START})"
-        )
-
+    _algo_class(algo)
+    request = _request(
+        env_id, algo, seed, hyperparams, env_kwargs, run_root, resume, eval_freq, eval_episodes, checkpoint_freq, device, torch_threads, vec, init_from
+    )
+    plan = _plan(request, timesteps, n_envs)
     import torch as th
 
     if torch_threads:
         th.set_num_threads(torch_threads)  # one thread: on 2 cores a second one makes SAC updates ~2x slower
     eval_env = train_env = None
     try:
-        # The eval env is built first, in this process, so that bad env kwargs fail with a clear message.
-        try:
-            eval_env = make_envs(env_id, 1, seed + EVAL_SEED_OFFSET, merged_env_kwargs)
-        except (TypeError, ValueError) as exc:
-            raise TrainConfigError(f"--env-kwargs: {env_id} cannot be made with {merged_env_kwargs}: {exc}") from None
-        n_actions = int(eval_env.action_space.shape[0]) if eval_env.action_space.shape else None
-        model_kwargs = build_model_kwargs(algo, resolved, n_actions) if resume_path is None else {}
-        if eval_freq == 0:
-            _close(eval_env)
-            eval_env = None
-
-        train_env = make_envs(env_id, n_envs, seed, merged_env_kwargs, vec)
-        replay_buffer: Path | None = None
-        widened_observation = 0
-        if resume_path is None:
-            try:
-                model = cls(policy, train_env, seed=seed, device=device, verbose=verbose, **model_kwargs)
-            except (TypeError, ValueError, AssertionError, KeyError) as exc:
-                raise TrainConfigError(f"--hyperparams: {algo} rejects the resolved hyperparameters {resolved}: {exc!r}") from None
-            if init_path is not None:
-                widened_observation = _load_initial_weights(model, init_path, device)
-        else:
-            model = cls.load(resume_path, env=train_env, device=device)
-            model.set_random_seed(seed)
-            model.verbose = verbose
-            if algo in OFF_POLICY:
-                replay_buffer = find_replay_buffer(resume_path)
-                if replay_buffer is not None:
-                    model.load_replay_buffer(replay_buffer)
-                else:
-                    warnings.warn(f"--resume: no replay buffer next to {resume_path}; {algo} continues with an empty buffer", stacklevel=2)
-        identity = _identity_record(env_id, merged_env_kwargs)
+        eval_env, model_kwargs = _eval_env_and_model_kwargs(request, plan)
+        train_env = make_envs(env_id, plan.n_envs, seed, plan.env_kwargs, vec)
+        model, replay_buffer, widened = _build_model(request, plan, train_env, model_kwargs, verbose)
+        identity = _identity_record(env_id, plan.env_kwargs)
+        resume_path, source = request.resume_path, request.source
         source_cfg = _source_config_path(resume_path) if resume_path is not None and source is not None else None
         in_place = source_cfg is not None  # a checkpoint of a run folder: the run goes on there
-        run_dir = source_cfg.parent if source_cfg is not None else _new_run_dir(run_root, env_id, algo, seed)
-        tb_dir = run_dir / "tb"
-        ckpt_dir = run_dir / "checkpoints"
+        run_dir = source_cfg.parent if source_cfg is not None else _new_run_dir(request.run_root, env_id, algo, seed)
         start_steps = int(model.num_timesteps)
-        config: dict[str, Any] = {
-            "env_id": env_id,
-            "algo": algo,
-            "seed": seed,
-            "total_timesteps": total,
-            "n_envs": n_envs,
-            "vec": vec,
-            "device": device,
-            "hyperparams": resolved,
-            "hyperparams_overrides": overrides,
-            "hyperparams_from": hyperparams_from,
-            "env_kwargs": merged_env_kwargs,
-            "training_env_seeds": [seed, seed + n_envs - 1],
-            "eval": {"freq": eval_freq, "episodes": eval_episodes, "seed": seed + EVAL_SEED_OFFSET, "deterministic": True} if eval_freq else None,
-            "checkpoint_freq": checkpoint_freq,
-            "resumed_from": str(resume_path) if resume_path is not None else None,
-            "initialized_from": str(init_path) if init_path is not None else None,
-            "initialized_observation_added": widened_observation,
-            "run_dir": str(run_dir),
-            "started_at": datetime.now().isoformat(timespec="seconds"),
-            "host": platform.node(),
-            "torch_threads": th.get_num_threads(),
-            "git_commit": _git_commit(),
-            "versions": _versions(),
-        }
-        previous_wall = 0.0
+        config, previous_wall = _run_config(request, plan, run_dir, widened, th.get_num_threads()), 0.0
         if in_place:
-            assert source is not None
-            previous_outcome = source.get("outcome") or {}
-            previous_wall = float(previous_outcome.get("wall_time_s") or 0.0)
-            resumes = list(source.get("resumes") or [])
-            resumes.append({
-                "from": str(resume_path), "at_timesteps": start_steps, "total_timesteps": total, "seed": seed, "n_envs": n_envs,
-                "started_at": config["started_at"], "previous_outcome": previous_outcome or None,
-            })  # fmt: skip
-            kept = {k: source[k] for k in ("seed", "hyperparams", "hyperparams_overrides", "hyperparams_from", "started_at") if k in source}
-            config = {**source, **config, **kept, "resumes": resumes}
-            config.pop("outcome", None)
+            config, previous_wall = _continued_config(config, source, resume_path, start_steps)  # type: ignore[arg-type]
         _write_yaml(run_dir / "config.yml", config)
-        equivalent = _equivalent_command(
-            env_id,
-            algo,
-            seed,
-            total,
-            n_envs,
-            overrides,
-            env_kwargs_cli,
-            run_root,
-            resume_path,
-            eval_freq,
-            eval_episodes,
-            checkpoint_freq,
-            device,
-            torch_threads,
-            vec,
-            init_path,
-        )
-        argv = command if command is not None else shlex.join([sys.executable, *sys.argv])
-        record = f"# cwd\ncd {shlex.quote(os.getcwd())}\n# command line\n{argv}\n# equivalent js10 command\n{equivalent}\n"
-        if in_place:
-            with open(run_dir / "command.txt", "a") as fh:
-                fh.write(f"# resumed from {resume_path} at {start_steps} timesteps ({config['started_at']})\n{record}")
-        else:
-            (run_dir / "command.txt").write_text(record)
-
-        from stable_baselines3.common.logger import CSVOutputFormat, Logger, configure, make_output_format
-
-        formats = ["stdout", "csv", "tensorboard"] if verbose else ["csv", "tensorboard"]
-        if in_place:  # the earlier segments' progress.csv stays; TensorBoard's events go on in tb/
-            tb_dir.mkdir(exist_ok=True)
-            outputs = [make_output_format(f, str(tb_dir)) for f in formats if f != "csv"]
-            outputs.append(CSVOutputFormat(str(tb_dir / f"progress_from_{start_steps}_steps.csv")))
-            model.set_logger(Logger(str(tb_dir), outputs))
-        else:
-            model.set_logger(configure(str(tb_dir), formats))
-
-        classes = _callback_classes()
-        cb_list: list[BaseCallback] = [classes["metrics"]()]
-        if checkpoint_freq:
-            checkpoints = classes["checkpoint"](
-                save_freq=max(checkpoint_freq // n_envs, 1), save_path=str(ckpt_dir), name_prefix=algo, save_replay_buffer=algo in OFF_POLICY
-            )
-            checkpoints.identity = identity
-            cb_list.append(checkpoints)
-        else:
-            ckpt_dir.mkdir(exist_ok=True)
-        if eval_env is not None:
-            evaluator = classes["eval"](
-                eval_env,
-                csv_path=run_dir / "eval_curve.csv",
-                n_eval_episodes=eval_episodes,
-                eval_freq=max(eval_freq // n_envs, 1),
-                log_path=str(run_dir),
-                best_model_save_path=str(run_dir),
-                deterministic=True,
-                verbose=verbose,
-                identity=identity,
-            )
-            if in_place:
-                evaluator.restore(run_dir, start_steps)
-            cb_list.append(evaluator)
-        cb_list.extend(callbacks or ())
-
-        t0 = time.perf_counter()
-
-        def outcome(status: str, model_file: Path) -> None:
-            wall = time.perf_counter() - t0
-            config["outcome"] = {
-                "status": status,
-                "num_timesteps": int(model.num_timesteps),
-                "wall_time_s": round(previous_wall + wall, 1),  # every segment of the run
-                "env_steps_per_s": round((model.num_timesteps - start_steps) / wall, 1) if wall > 0 else None,
-                "model": str(model_file),
-                "replay_buffer": str(run_dir / "interrupted_replay_buffer.pkl") if status == "interrupted" and algo in OFF_POLICY else None,
-                "resumed_replay_buffer": str(replay_buffer) if replay_buffer else None,
-                "best_model": str(run_dir / "best_model.zip") if (run_dir / "best_model.zip").exists() else None,
-                "finished_at": datetime.now().isoformat(timespec="seconds"),
-            }
-            _write_yaml(run_dir / "config.yml", config)
-
-        try:
-            with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
-                model.learn(total_timesteps=total - model.num_timesteps, callback=cb_list, progress_bar=progress, reset_num_timesteps=resume_path is None)
-        except KeyboardInterrupt:
-            model_file = run_dir / "interrupted_model.zip"
-            with _sigint_ignored():  # a second Ctrl-C must not leave half-written files
-                _save_model(model, model_file, identity)
-                if algo in OFF_POLICY:
-                    model.save_replay_buffer(run_dir / "interrupted_replay_buffer.pkl")
-                outcome("interrupted", model_file)
-            raise TrainingInterrupted(run_dir, model_file, int(model.num_timesteps)) from None
-        model_file = run_dir / "final_model.zip"
-        _save_model(model, model_file, identity)
-        outcome("completed", model_file)
+        _write_command(run_dir, request, plan, command, in_place, start_steps, config["started_at"])
+        _set_logger(model, run_dir / "tb", verbose, in_place, start_steps)
+        cb_list = _callbacks(request, plan.n_envs, run_dir, eval_env, identity, in_place, start_steps, verbose, callbacks)
+        _learn(model, request, plan, run_dir, config, cb_list, progress, identity, previous_wall, replay_buffer)
         return run_dir
     finally:
         _close(train_env)
         _close(eval_env)
+
+
+def _eval_env_and_model_kwargs(request: _Request, plan: _Plan) -> tuple[VecEnv | None, dict[str, Any]]:
+    """The evaluation env (None with ``eval_freq=0``), made first, in this process, so that bad env
+    kwargs fail with a clear message; and the new model's keyword arguments (none on resume)."""
+    try:
+        eval_env = make_envs(request.env_id, 1, request.seed + EVAL_SEED_OFFSET, plan.env_kwargs)
+    except (TypeError, ValueError) as exc:
+        raise TrainConfigError(f"--env-kwargs: {request.env_id} cannot be made with {plan.env_kwargs}: {exc}") from None
+    n_actions = int(eval_env.action_space.shape[0]) if eval_env.action_space.shape else None
+    try:
+        model_kwargs = build_model_kwargs(request.algo, plan.hyperparams, n_actions) if request.resume_path is None else {}
+    except BaseException:
+        _close(eval_env)
+        raise
+    if request.eval_freq == 0:
+        _close(eval_env)
+        return None, model_kwargs
+    return eval_env, model_kwargs
 
 
 # ---------------------------------------------------------------------------- command line

@@ -316,6 +316,36 @@ def _tool_xml(tool: ToolSpec, payload_error: float) -> str:
         </body>"""
 
 
+def _link_body(spec: ArmSpec, effects: PlantEffects, i: int) -> str:
+    """The opening MJCF of link ``i`` (1..6): its body at the DH frame (eq. 3.1-3.7), inertial,
+    joint (with the plant's damping and friction) and geoms; link 6 also carries the flange and
+    tool sites (and the tool). The caller closes the nested bodies."""
+    indent = "    "
+    row, link = spec.dh[i - 1], spec.links[i - 1]
+    pos = (row.a, -math.sin(row.alpha) * row.d, math.cos(row.alpha) * row.d)
+    com = np.array(link.com, dtype=float)
+    if i == 6:
+        com = com - np.array([0.0, 0.0, spec.d6])
+    lo, hi = spec.joint_range[i - 1]
+    mass = link.mass if link.mass > 0 else 1e-9  # MuJoCo needs a positive mass on a moving body
+    geoms = "\n".join(indent * (i + 2) + g for g in _link_geoms(spec, i))
+    site = ""
+    if i == 6:
+        site = f'{indent * (i + 2)}<site name="{FLANGE_SITE}" pos="0 0 0" size="0.008" rgba="1 1 0 1"/>\n'
+        if spec.tool is not None:
+            site += _tool_xml(spec.tool, effects.payload_error)
+        else:
+            site += f'{indent * (i + 2)}<site name="{TOOL_TIP_SITE}" pos="0 0 0" size="0.006"/>\n'
+    return (
+        f'{indent * (i + 1)}<body name="{LINK_NAMES[i - 1]}" pos="{_vec(pos)}" quat="{_quat_x(row.alpha)}">\n'
+        f'{indent * (i + 2)}<inertial pos="{_vec(com)}" mass="{mass:.17g}" diaginertia="{_vec(link.inertia)}"/>\n'
+        f'{indent * (i + 2)}<joint name="{JOINT_NAMES[i - 1]}" type="hinge" axis="0 0 1" '
+        f'range="{lo:.17g} {hi:.17g}" margin="{JOINT_LIMIT_MARGIN:.17g}" armature="{spec.rotor_inertia[i - 1]:.17g}" '
+        f'damping="{effects.joint_damping[i - 1]:.17g}" frictionloss="{effects.joint_friction[i - 1]:.17g}"/>\n'
+        f"{geoms}\n{site}"
+    )
+
+
 def build_mjcf(
     spec: ArmSpec,
     effects: PlantEffects | None = None,
@@ -334,31 +364,8 @@ def build_mjcf(
     if not (math.isfinite(timestep) and 0 < timestep <= 0.01):
         raise ConfigError(f"timestep must be in (0, 0.01] s, got {timestep!r}")
     effects = effects or PlantEffects.exact()
-    body_open: list[str] = []
     indent = "    "
-    for i, (row, link) in enumerate(zip(spec.dh, spec.links, strict=True), start=1):
-        pos = (row.a, -math.sin(row.alpha) * row.d, math.cos(row.alpha) * row.d)
-        com = np.array(link.com, dtype=float)
-        if i == 6:
-            com = com - np.array([0.0, 0.0, spec.d6])
-        lo, hi = spec.joint_range[i - 1]
-        mass = link.mass if link.mass > 0 else 1e-9  # MuJoCo needs a positive mass on a moving body
-        geoms = "\n".join(indent * (i + 2) + g for g in _link_geoms(spec, i))
-        site = ""
-        if i == 6:
-            site = f'{indent * (i + 2)}<site name="{FLANGE_SITE}" pos="0 0 0" size="0.008" rgba="1 1 0 1"/>\n'
-            if spec.tool is not None:
-                site += _tool_xml(spec.tool, effects.payload_error)
-            else:
-                site += f'{indent * (i + 2)}<site name="{TOOL_TIP_SITE}" pos="0 0 0" size="0.006"/>\n'
-        body_open.append(
-            f'{indent * (i + 1)}<body name="{LINK_NAMES[i - 1]}" pos="{_vec(pos)}" quat="{_quat_x(row.alpha)}">\n'
-            f'{indent * (i + 2)}<inertial pos="{_vec(com)}" mass="{mass:.17g}" diaginertia="{_vec(link.inertia)}"/>\n'
-            f'{indent * (i + 2)}<joint name="{JOINT_NAMES[i - 1]}" type="hinge" axis="0 0 1" '
-            f'range="{lo:.17g} {hi:.17g}" margin="{JOINT_LIMIT_MARGIN:.17g}" armature="{spec.rotor_inertia[i - 1]:.17g}" '
-            f'damping="{effects.joint_damping[i - 1]:.17g}" frictionloss="{effects.joint_friction[i - 1]:.17g}"/>\n'
-            f"{geoms}\n{site}"
-        )
+    body_open = [_link_body(spec, effects, i) for i in range(1, 7)]
     bodies = "".join(body_open) + "".join(f"{indent * (i + 1)}</body>\n" for i in range(6, 0, -1))
     actuators = "\n".join(
         f'    <motor name="motor{i + 1}" joint="{JOINT_NAMES[i]}" gear="1" ctrllimited="true" '

@@ -428,6 +428,40 @@ def run_episode(
     return {k: float(v) for k, v in metrics.items()}, bool(info.get("is_success", False)), ret, steps, trace
 
 
+def _policy_factory(policy: Policy | str, env_id: str, env_kwargs: Mapping[str, Any] | None) -> tuple[Callable[[Any], Any], str, dict[str, Any]]:
+    """(a function of the env that gives the policy, its label, the env kwargs with a spec's own
+    kwargs under ``env_kwargs``) for a spec string or an object with ``predict``."""
+    if isinstance(policy, str):
+        resolved = resolve_policy(policy, env_id)
+        return resolved.factory, resolved.label, {**resolved.env_kwargs, **dict(env_kwargs or {})}
+    if hasattr(policy, "predict"):
+        return (lambda env: policy), getattr(policy, "name", type(policy).__name__), dict(env_kwargs or {})
+    raise ConfigError(f"policy must have predict() or be a spec string, got {type(policy).__name__}")
+
+
+def _run_episodes(
+    env: Any, policy: Any, episodes: int, seed: int, deterministic: bool, record_trace: bool, progress: ProgressFn | None
+) -> tuple[dict[str, list[float]], list[bool], list[dict[str, np.ndarray]], list[dict[str, Any]]]:
+    """Episodes ``seed``, ``seed + 1``, ...: per metric its value per episode (NaN where an
+    episode lacks it), the successes, the traces (with ``record_trace``) and the plants."""
+    per_episode: dict[str, list[float]] = {}
+    successes: list[bool] = []
+    traces: list[dict[str, np.ndarray]] = []
+    plants: list[dict[str, Any]] = []
+    for i in range(episodes):
+        metrics, success, ret, steps, trace = run_episode(env, policy, seed + i, deterministic, record_trace, plants)
+        metrics["episode_return"] = ret
+        metrics["episode_steps"] = float(steps)
+        for name in [*metrics, *(k for k in per_episode if k not in metrics)]:
+            per_episode.setdefault(name, [math.nan] * i).append(metrics.get(name, math.nan))
+        successes.append(success)
+        if trace is not None:
+            traces.append(trace)
+        if progress is not None:
+            progress(i, episodes, {**metrics, "is_success": float(success)})
+    return per_episode, successes, traces, plants
+
+
 def evaluate(
     env_id: str | None,
     policy: Policy | str,
@@ -458,15 +492,7 @@ def evaluate(
         raise ConfigError(f"episodes must be an int >= 1, got {episodes!r}")
     if not isinstance(seed, int | np.integer):
         raise ConfigError(f"seed must be an int, got {seed!r}")
-    if isinstance(policy, str):
-        resolved = resolve_policy(policy, env_id)
-        kwargs = {**resolved.env_kwargs, **dict(env_kwargs or {})}
-        factory, label = resolved.factory, resolved.label
-    elif hasattr(policy, "predict"):
-        kwargs = dict(env_kwargs or {})
-        factory, label = (lambda env: policy), getattr(policy, "name", type(policy).__name__)
-    else:
-        raise ConfigError(f"policy must have predict() or be a spec string, got {type(policy).__name__}")
+    factory, label, kwargs = _policy_factory(policy, env_id, env_kwargs)
     label = policy_name or label
     make_kwargs = dict(kwargs)
     if record_trace:
@@ -474,22 +500,7 @@ def evaluate(
     t0 = time.perf_counter()
     env = gym.make(env_id, **copy.deepcopy(make_kwargs))
     try:
-        pol = factory(env)
-        per_episode: dict[str, list[float]] = {}
-        successes: list[bool] = []
-        traces: list[dict[str, np.ndarray]] = []
-        plants: list[dict[str, Any]] = []
-        for i in range(episodes):
-            metrics, success, ret, steps, trace = run_episode(env, pol, int(seed) + i, deterministic, record_trace, plants)
-            metrics["episode_return"] = ret
-            metrics["episode_steps"] = float(steps)
-            for name in [*metrics, *(k for k in per_episode if k not in metrics)]:
-                per_episode.setdefault(name, [math.nan] * i).append(metrics.get(name, math.nan))
-            successes.append(success)
-            if trace is not None:
-                traces.append(trace)
-            if progress is not None:
-                progress(i, episodes, {**metrics, "is_success": float(success)})
+        per_episode, successes, traces, plants = _run_episodes(env, factory(env), episodes, int(seed), deterministic, record_trace, progress)
     finally:
         env.close()
     return EvalResult(
