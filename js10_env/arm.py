@@ -196,9 +196,7 @@ class ArmSpec:
             DHRow(-math.pi / 2, 0.0, 0.0),
             DHRow(math.pi / 2, 0.0, 0.125),
         )
-        ranges = tuple(
-            _deg(r) for r in ((-170, 170), (-190, 45), (-45, 225), (-190, 190), (-125, 125), (-360, 360))
-        )
+        ranges = tuple(_deg(r) for r in ((-170, 170), (-190, 45), (-45, 225), (-190, 190), (-125, 125), (-360, 360)))
         return cls("js10", dh, joint_range=ranges, tool=tool if tool is not None else ToolSpec())
 
     @classmethod
@@ -278,12 +276,7 @@ def _tool_xml(tool: ToolSpec, payload_error: float) -> str:
     pad_m = tool.tool_mass - shaft_m
     shaft_c = s_len + t_len / 2
     com = (shaft_m * shaft_c + pad_m * pad_z) / tool.tool_mass
-    ixx = (
-        shaft_m * (3 * tool.shaft_radius**2 + t_len**2) / 12
-        + shaft_m * (shaft_c - com) ** 2
-        + 0.4 * pad_m * tool.pad_radius**2
-        + pad_m * (pad_z - com) ** 2
-    )
+    ixx = shaft_m * (3 * tool.shaft_radius**2 + t_len**2) / 12 + shaft_m * (shaft_c - com) ** 2 + 0.4 * pad_m * tool.pad_radius**2 + pad_m * (pad_z - com) ** 2
     izz = 0.5 * shaft_m * tool.shaft_radius**2 + 0.4 * pad_m * tool.pad_radius**2
     sensor_i = (
         tool.sensor_mass * (3 * tool.sensor_radius**2 + s_len**2) / 12,
@@ -368,21 +361,17 @@ def build_mjcf(
     body_open = [_link_body(spec, effects, i) for i in range(1, 7)]
     bodies = "".join(body_open) + "".join(f"{indent * (i + 1)}</body>\n" for i in range(6, 0, -1))
     actuators = "\n".join(
-        f'    <motor name="motor{i + 1}" joint="{JOINT_NAMES[i]}" gear="1" ctrllimited="true" '
-        f'ctrlrange="{-t:.17g} {t:.17g}"/>'
+        f'    <motor name="motor{i + 1}" joint="{JOINT_NAMES[i]}" gear="1" ctrllimited="true" ctrlrange="{-t:.17g} {t:.17g}"/>'
         for i, t in enumerate(spec.torque_limit)
     )
     sensors = ""
     if spec.tool is not None:
-        sensors = (
-            f'    <force name="ft_force" site="{FT_SITE}"/>\n    <torque name="ft_torque" site="{FT_SITE}"/>\n'
-        )
+        sensors = f'    <force name="ft_force" site="{FT_SITE}"/>\n    <torque name="ft_torque" site="{FT_SITE}"/>\n'
     d1 = spec.dh[0].d
     pedestal = ""
     if spec.name == "js10":
         pedestal = (
-            f'    <geom name="pedestal" type="cylinder" fromto="0 0 0 0 0 {d1 - 0.12:.6g}" size="0.16" '
-            f'rgba="0.3 0.3 0.32 1" contype="0" conaffinity="1"/>\n'
+            f'    <geom name="pedestal" type="cylinder" fromto="0 0 0 0 0 {d1 - 0.12:.6g}" size="0.16" rgba="0.3 0.3 0.32 1" contype="0" conaffinity="1"/>\n'
         )
     return f"""<mujoco model="{spec.name}">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>

@@ -483,7 +483,7 @@ _MATRIX_TEXT = {
         "On plants they never saw: the -v1 verdicts per split",
         "Learned -v1 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
         "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) and no "
-        "early end where it finishes; \"not comparable\" where the baseline has no value to compare with (it never touches the "
+        'early end where it finishes; "not comparable" where the baseline has no value to compare with (it never touches the '
         "workpiece) and nothing else fails. The criteria behind each cell and the score tables per split: `results/results.md`.",
     ),
     "servo": (
@@ -825,4 +825,3 @@ def bench_main(args: argparse.Namespace) -> int:
         print(f"js10 bench: error: {exc}", file=sys.stderr)
         return 2
     return 0
-

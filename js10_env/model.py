@@ -81,9 +81,7 @@ class AnalyticModel:
             serial chain of z-revolute joints) or ``auto`` (compiled where it applies).
     """
 
-    def __init__(
-        self, spec: ArmSpec, frame: str = TOOL_TIP_SITE, model_file: Path | None = None, backend: str = "auto", dynamics: str = "auto"
-    ) -> None:
+    def __init__(self, spec: ArmSpec, frame: str = TOOL_TIP_SITE, model_file: Path | None = None, backend: str = "auto", dynamics: str = "auto") -> None:
         if backend not in ("auto", "numba", "numpy"):
             raise ConfigError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
         if backend == "numba" and not HAVE_NUMBA:

@@ -186,7 +186,7 @@ class PlantRanges:
         mu = float(rng.uniform(*self.surface_friction))
         return PlantParameters(
             _floats(damping), _floats(friction), mass, _floats(offset), force_noise, torque_noise, _floats(drift), timeconst, mu  # type: ignore[arg-type]
-        )
+        )  # fmt: skip
 
     def contains(self, plant: PlantParameters, nominal: PlantParameters | None = None) -> bool:
         """Whether ``plant`` lies inside these ranges (around ``nominal``)."""

@@ -12,9 +12,17 @@ import js10_env
 from js10_env.env import OBS_SIZE, JS10Env
 from js10_env.errors import ConfigError
 
-CASES = [("JS10/FreeMotion-v0", {}), ("JS10/FreeMotion-v0", {"task_dof": 6}), ("JS10/SingularApproach-v0", {}),
-         ("JS10/ObstacleCircling-v0", {}), ("JS10/Polishing-v0", {}), ("JS10/FreeMotion-v1", {}), ("JS10/SingularApproach-v1", {}),
-         ("JS10/ObstacleCircling-v1", {}), ("JS10/Polishing-v1", {})]
+CASES = [
+    ("JS10/FreeMotion-v0", {}),
+    ("JS10/FreeMotion-v0", {"task_dof": 6}),
+    ("JS10/SingularApproach-v0", {}),
+    ("JS10/ObstacleCircling-v0", {}),
+    ("JS10/Polishing-v0", {}),
+    ("JS10/FreeMotion-v1", {}),
+    ("JS10/SingularApproach-v1", {}),
+    ("JS10/ObstacleCircling-v1", {}),
+    ("JS10/Polishing-v1", {}),
+]
 
 
 def test_ids_are_registered() -> None:
@@ -297,7 +305,6 @@ def test_reward_weights_scale_the_named_terms_and_refuse_unknown_ones() -> None:
         JS10Env(task="Polishing", reward_weights={"impactt": 1.0})
     with pytest.raises(ConfigError, match="finite"):
         JS10Env(task="FreeMotion", reward_weights={"tracking": math.nan})
-
 
 
 def test_polishing_impact_term_covers_the_approach_and_the_impact_window_only() -> None:

@@ -256,8 +256,17 @@ def synthetic_trace(name: str, seconds: float = 0.6) -> dict[str, np.ndarray]:
     }
 
 
-FIGURE_VARIANTS = ["freemotion-3dof", "freemotion-6dof", "singular-plain", "singular-escape", "obstacle-off", "obstacle-on",
-                   "polishing-no-damping", "polishing-impact-damping", "polishing-eq4.19"]
+FIGURE_VARIANTS = [
+    "freemotion-3dof",
+    "freemotion-6dof",
+    "singular-plain",
+    "singular-escape",
+    "obstacle-off",
+    "obstacle-on",
+    "polishing-no-damping",
+    "polishing-impact-damping",
+    "polishing-eq4.19",
+]
 
 
 def test_plots_from_synthetic_traces(tmp_path: Path) -> None:
@@ -442,7 +451,6 @@ def test_split_rows_and_the_ood_verdict_tolerances() -> None:
     assert row.endswith("| **worse** |")
     matrix = next(line for line in split_matrix_markdown(records + no_value).splitlines() if line.startswith("| JS10/FreeMotion-v1"))
     assert [c.strip() for c in matrix.strip("|").split("|")][4] == "not comparable"
-
 
 
 def test_eval_refuses_a_corrupt_policy_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
