@@ -171,10 +171,29 @@ class JS10VectorEnv(VectorEnv):
         return mask
 
     def _check_actions(self, actions: np.ndarray) -> np.ndarray:
-        arr = np.asarray(actions)
+        """The batch of actions as float64, checked whole before any env steps: a bad row would
+        otherwise stop the step after the envs before it had stepped, and leave the arms out of step."""
+        try:
+            arr = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(f"actions must be numbers: {_non_numeric_rows(actions)} (no env was stepped)") from None
         if arr.shape != self.action_space.shape:
             raise InputError(f"actions must have shape {self.action_space.shape} (num_envs, action dims), got {arr.shape}")
+        bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
+        if bad.size:
+            raise InputError(f"actions must be finite: env {', '.join(map(str, bad))} got {arr[bad[0]]} (no env was stepped)")
         return arr
+
+
+def _non_numeric_rows(actions: Any) -> str:
+    """Which rows of ``actions`` are not numbers, for the error message."""
+    rows = []
+    for i, row in enumerate(actions):
+        try:
+            np.asarray(row, dtype=np.float64)
+        except (TypeError, ValueError):
+            rows.append(i)
+    return f"env {', '.join(map(str, rows))} got {actions[rows[0]]!r}" if rows else f"got {actions!r}"
 
 
 def sb3_vec_env(vector_env: JS10VectorEnv) -> Any:

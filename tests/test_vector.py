@@ -142,6 +142,23 @@ def test_bad_calls_are_refused_naming_the_argument() -> None:
         vec.step_each(np.zeros(vec.action_space.shape))
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf, "text"])
+def test_a_bad_action_of_one_env_is_refused_before_any_env_steps(bad: object) -> None:
+    """A non-finite or non-numeric action in row 1 names that env and leaves every env where it
+    was (no arm stepped ahead of the others), so the batch stays in step."""
+    vec = JS10VectorEnv(3, task="FreeMotion")
+    vec.reset(seed=0)
+    actions = np.zeros(vec.action_space.shape, dtype=object if isinstance(bad, str) else np.float64)
+    actions[1, 0] = bad
+    with pytest.raises(InputError, match=r"(finite|numbers): env 1 got .*no env was stepped"):
+        vec.step(actions)
+    assert [env.steps for env in vec.envs] == [0, 0, 0]
+    assert [env.physics_step_count for env in vec.envs] == [0, 0, 0]
+    obs, *_ = vec.step(np.zeros(vec.action_space.shape))  # and it goes on from there
+    assert [env.steps for env in vec.envs] == [1, 1, 1]
+    assert np.isfinite(obs).all()
+
+
 def test_sb3_adapter_follows_sb3s_vecenv_conventions() -> None:
     """Seeds from VecEnv.seed, terminal_observation and TimeLimit.truncated at an episode's end,
     Monitor's episode statistics, and the same episodes as SB3's DummyVecEnv of gym.make envs."""
