@@ -153,11 +153,11 @@ class JS10VectorEnv(VectorEnv):
     def _seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
         if seed is None:
             return [None] * self.num_envs
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if _is_seed(seed):
             return [int(seed) + i for i in range(self.num_envs)]
-        if isinstance(seed, (list, tuple)) and len(seed) == self.num_envs:
-            return list(seed)
-        raise ConfigError(f"seed must be None, an int or a list of {self.num_envs} seeds, got {seed!r}")
+        if isinstance(seed, (list, tuple)) and len(seed) == self.num_envs and all(s is None or _is_seed(s) for s in seed):
+            return [None if s is None else int(s) for s in seed]
+        raise ConfigError(f"seed must be None, an int >= 0 or a list of {self.num_envs} such seeds (or None), got {seed!r}")
 
     def _reset_mask(self, options: dict[str, Any] | None) -> np.ndarray | None:
         if not options:
@@ -183,6 +183,10 @@ class JS10VectorEnv(VectorEnv):
         if bad.size:
             raise InputError(f"actions must be finite: env {', '.join(map(str, bad))} got {arr[bad[0]]} (no env was stepped)")
         return arr
+
+
+def _is_seed(value: object) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0
 
 
 def _non_numeric_rows(actions: Any) -> str:

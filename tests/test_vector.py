@@ -129,8 +129,9 @@ def test_bad_construction_is_refused_naming_the_argument(build, match: str) -> N
 
 def test_bad_calls_are_refused_naming_the_argument() -> None:
     vec = JS10VectorEnv(2, task="FreeMotion")
-    with pytest.raises(ConfigError, match="seed"):
-        vec.reset(seed=[1, 2, 3])
+    for bad_seed in ([1, 2, 3], [1, "2"], [1, -2], -1, True, 1.5):
+        with pytest.raises(ConfigError, match="seed must be"):
+            vec.reset(seed=bad_seed)
     with pytest.raises(ConfigError, match="reset_mask"):
         vec.reset(options={"reset_mask": np.array([False, False])})
     with pytest.raises(ConfigError, match="only 'reset_mask'"):
