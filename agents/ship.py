@@ -4,7 +4,8 @@ Copies the run's ``final_model.zip`` (always the final model: no checkpoint is p
 looking at scores) to ``agents/policies/<Task>/<algo>_seed<S>.zip`` (``<Task>-v<N>/`` for env ids
 past ``-v0``) with a ``.json`` beside it holding what made it: env id, algorithm, seed, timesteps,
 wall time, the training command, the env kwargs (a residual policy needs its ``residual_base``)
-and the run's git commit. Once installed it is known by name as
+the run's git commit and, for a run started from another model's weights (``--init-from``), that file
+(repository-relative) and its SHA-256. Once installed it is known by name as
 ``shipped:<Task>-v<N>/<algo>_seed<S>`` (the version from the env id; see :mod:`js10_env.shipped`).
 
 Run: python -m js10_env.agents.ship RUN_DIR [RUN_DIR ...] [--dest agents/policies]
@@ -55,8 +56,21 @@ def ship(run_dir: str | Path, dest: str | Path = DEFAULT_DEST) -> Path:
         "git_commit": config.get("git_commit"),
         "versions": config.get("versions"),
     }
+    if config.get("initialized_from"):  # the weights it started from (the file may since have been replaced)
+        meta["initialized_from"] = _repo_relative(config["initialized_from"])
+        meta["initialized_from_sha256"] = config.get("initialized_from_sha256")
     target.with_suffix(".json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
     return target
+
+
+def _repo_relative(path: str) -> str:
+    """``path`` relative to the repository holding this package where it lies inside it (then
+    ``git show <git_commit>:<path>`` gives the file as it was at training), else as given."""
+    repo = Path(__file__).resolve().parent.parent
+    try:
+        return str(Path(path).resolve().relative_to(repo))
+    except ValueError:
+        return path
 
 
 def main() -> None:

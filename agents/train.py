@@ -41,7 +41,8 @@ A checkpoint outside any run folder starts a new one, whose config.yml records `
 Warm start (``--init-from MODEL.zip``): a new run, with the YAML's hyperparameters, whose model
 starts from the weights (and optimizer state) of a saved model of the same algorithm, network and
 observation and action shapes, trained on any env id: a ``-v0`` policy, say, fine-tuned on the
-``-v1`` plants. config.yml records ``initialized_from``; the equivalent command has the flag.
+``-v1`` plants. config.yml records ``initialized_from`` and the file's ``initialized_from_sha256``; the equivalent
+command has the flag.
 A source without observation extras also starts a run with them: the extras' input weights
 start at zero, so the new policy acts as the source did until training moves them
 (config.yml's ``initialized_observation_added`` says how many values were added).
@@ -514,6 +515,13 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def _sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes (which weights a run started from, after the file is replaced)."""
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def _git_commit() -> str | None:
     """HEAD of the repository holding this file (read-only ``git rev-parse``), if any."""
     try:
@@ -900,6 +908,7 @@ def _run_config(request: _Request, plan: _Plan, run_dir: Path, widened: int, tor
         "checkpoint_freq": r.checkpoint_freq,
         "resumed_from": str(r.resume_path) if r.resume_path is not None else None,
         "initialized_from": str(r.init_path) if r.init_path is not None else None,
+        "initialized_from_sha256": _sha256(r.init_path) if r.init_path is not None else None,
         "initialized_observation_added": widened,
         "run_dir": str(run_dir),
         "started_at": datetime.now().isoformat(timespec="seconds"),

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import csv
 import functools
+import hashlib
+import json
 import shutil
 from pathlib import Path
 
@@ -289,6 +291,12 @@ def test_init_from_starts_a_new_run_from_another_ids_weights(tmp_path: Path) -> 
     want, got = _policy_tensors(source), _policy_tensors(run_dir / "final_model.zip")
     assert want.keys() == got.keys() and all(np.array_equal(want[k], got[k]) for k in want)
     assert read_config(run_dir)["initialized_from"] == str(source.resolve())
+    assert read_config(run_dir)["initialized_from_sha256"] == hashlib.sha256(source.read_bytes()).hexdigest()
+    from js10_env.agents.ship import ship
+
+    meta = json.loads(ship(run_dir, tmp_path / "shipped").with_suffix(".json").read_text())
+    assert meta["initialized_from"] == str(source.resolve())  # outside the repo: as given
+    assert meta["initialized_from_sha256"] == hashlib.sha256(source.read_bytes()).hexdigest()
     assert f"--init-from {source.resolve()}" in (run_dir / "command.txt").read_text()
     assert run_train([*v1, "--run-root", str(tmp_path / "fresh"), *frozen]) == 0
     fresh = _policy_tensors(next((tmp_path / "fresh" / "FreeMotion-v1").glob("ppo_seed0_*")) / "final_model.zip")

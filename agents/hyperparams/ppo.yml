@@ -147,6 +147,11 @@ JS10/ObstacleCircling-v1:
   # Since 2026-12-19: the integral servo, incremental offsets and the measured-time reference of FreeMotion-v1
   # (there: why). Pilot (seed 0, 150k steps): exact 0.040 mm, nominal 0.081 mm at 88.1 mm clearance (the
   # 2026-12-18 settings: 0.140 and 0.069 mm; the servo alone 0.0026 and 0.094 mm).
+  # Since 2026-12-19 (later): the shipped seeds are those 150k-step policies fine-tuned 150k steps more at
+  # learning_rate lin_1.0e-4 (js10 train ... --init-from agents/policies/ObstacleCircling-v1/ppo_seed<S>.zip of
+  # commit 0e8cb80, --hyperparams learning_rate=lin_1.0e-4; each .json names the file and its SHA-256). On the
+  # validation seeds 2_000_000.. (30 randomized episodes) they track at 0.084 / 0.091 / 0.086 mm against
+  # 0.097 / 0.098 / 0.097 before, at the same clearance (85.6-86.0 mm); the servo alone 0.115 mm.
   env_kwargs:
     obstacle_gain: 4.0e-2
     joint_limit_gain: 400.0
