@@ -120,8 +120,6 @@ class JS10VectorEnv(VectorEnv):
             self._obs[i], info = env.reset()
             self._rewards[i], self._terminated[i], self._truncated[i], self._ended[i] = 0.0, False, False, False
             return [info]
-        if mode == AutoresetMode.DISABLED and self._ended[i]:
-            raise InputError(f"env {i}'s episode ended: reset it (reset(options={{'reset_mask': mask}})) before stepping it again")
         obs, reward, terminated, truncated, info = env.step(action)
         self._rewards[i], self._terminated[i], self._truncated[i] = reward, terminated, truncated
         self._ended[i] = terminated or truncated
@@ -171,8 +169,9 @@ class JS10VectorEnv(VectorEnv):
         return mask
 
     def _check_actions(self, actions: np.ndarray) -> np.ndarray:
-        """The batch of actions as float64, checked whole before any env steps: a bad row would
-        otherwise stop the step after the envs before it had stepped, and leave the arms out of step."""
+        """The batch of actions as float64, checked whole before any env steps (and, with autoreset
+        disabled, that no env's episode has ended): a bad row would otherwise stop the step after the
+        envs before it had stepped, and leave the arms out of step."""
         try:
             arr = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError):
@@ -182,6 +181,9 @@ class JS10VectorEnv(VectorEnv):
         bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
         if bad.size:
             raise InputError(f"actions must be finite: env {', '.join(map(str, bad))} got {arr[bad[0]]} (no env was stepped)")
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._ended.any():
+            ended = ", ".join(map(str, np.flatnonzero(self._ended)))
+            raise InputError(f"env {ended}'s episode ended: reset it (reset(options={{'reset_mask': mask}})) before stepping it again (no env was stepped)")
         return arr
 
 

@@ -110,6 +110,9 @@ def test_disabled_autoreset_resets_only_the_masked_envs() -> None:
     obs, info = vec.reset(seed=[3, None], options={"reset_mask": np.array([True, False])})
     np.testing.assert_array_equal(obs[0], obs0[0])  # env 0 restarted from seed 3
     assert vec.envs[0].steps == 0 and vec.envs[1].steps == before and info["_task"].tolist() == [True, False]
+    with pytest.raises(InputError, match="env 1's episode ended"):  # env 1 still ended: refused before env 0 steps
+        vec.step(action)
+    assert vec.envs[0].steps == 0
 
 
 @pytest.mark.parametrize(
@@ -158,6 +161,16 @@ def test_a_bad_action_of_one_env_is_refused_before_any_env_steps(bad: object) ->
     obs, *_ = vec.step(np.zeros(vec.action_space.shape))  # and it goes on from there
     assert [env.steps for env in vec.envs] == [1, 1, 1]
     assert np.isfinite(obs).all()
+
+
+def test_the_sb3_adapter_refuses_a_bad_action_before_any_env_steps() -> None:
+    sb3 = sb3_vec_env(JS10VectorEnv(2, task="FreeMotion", autoreset_mode="same_step"))
+    sb3.reset()
+    actions = np.zeros((2, *sb3.action_space.shape), dtype=np.float32)
+    actions[1, 2] = np.inf
+    with pytest.raises(InputError, match=r"finite: env 1 got .*no env was stepped"):
+        sb3.step(actions)
+    assert [env.steps for env in sb3.vec.envs] == [0, 0]
 
 
 def test_sb3_adapter_follows_sb3s_vecenv_conventions() -> None:
