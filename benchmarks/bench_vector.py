@@ -149,47 +149,33 @@ def call_overhead_us(env_id: str, calls: int = 20000) -> float:
     return (time.perf_counter() - t0) / calls * 1e6
 
 
-def compiled_cost_us(env_id: str, n: int, steps: int) -> tuple[float, float]:
-    """Microseconds per env step inside ``sim_loop.run_physics_steps`` (the same compiled work per
-    arm) in one env and in the native vector env of ``n`` arms. The vector env's arms share the
-    caches: ``n`` models, datas and workspaces make a larger working set, so the same compiled work
-    per arm may cost more there, and the bounds above (from one env's shares) are then optimistic."""
+def measure(env_id: str, n: int, steps: int, repeats: int) -> dict[str, float]:
+    """Median env steps/s per variant over the interleaved rounds, the physics share, and the time
+    per env step inside ``sim_loop.run_physics_steps`` (the same compiled work per arm) in the
+    single env and in the native vector env of the same rounds. The vector env's N arms share the
+    caches (N models, datas and workspaces), so that work may cost more there, and the bounds from
+    one env's shares are then optimistic. Every variant runs with the same timing wrapper around
+    the compiled call."""
     from js10_env import physics as physics_module
 
-    compiled, spent = physics_module.run_physics_steps, [0.0]
-    physics_module.run_physics_steps = _timed(compiled, spent)
-    try:
-        rng = np.random.default_rng(2)
-        env = gym.make(env_id)
-        _random_steps(env, steps, rng)
-        env.close()
-        single, spent[0] = spent[0] / steps, 0.0
-        venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
-        venv.reset(seed=0)
-        rounds = max(1, steps // n)
-        for _ in range(rounds):
-            venv.step(rng.uniform(-1.0, 1.0, venv.action_space.shape))
-        venv.close()
-        native = spent[0] / (rounds * n)
-    finally:
-        physics_module.run_physics_steps = compiled
-    return single * 1e6, native * 1e6
-
-
-def measure(env_id: str, n: int, steps: int, repeats: int) -> dict[str, float]:
-    """Median env steps/s per variant over the interleaved rounds, and the physics share."""
     rng = np.random.default_rng(0)
     _single(env_id, 200, rng)  # warm: kernels compiled, caches hot
     rates: dict[str, list[float]] = {"single": [], f"native {n}": [], f"sync {n}": [], f"sb3 dummy {n}": []}
     compiled_us: dict[str, list[float]] = {"single": [], "native": []}
-    for _ in range(repeats):
-        rates["single"].append(_single(env_id, steps, rng))
-        rates[f"native {n}"].append(_vector(env_id, "native", n, steps, rng))
-        rates[f"sync {n}"].append(_vector(env_id, "sync", n, steps, rng))
-        rates[f"sb3 dummy {n}"].append(_vector(env_id, "sb3", n, steps, rng))
-        single_us, native_us = compiled_cost_us(env_id, n, steps)
-        compiled_us["single"].append(single_us)
-        compiled_us["native"].append(native_us)
+    compiled, spent = physics_module.run_physics_steps, [0.0]
+    physics_module.run_physics_steps = _timed(compiled, spent)
+    try:
+        for _ in range(repeats):
+            spent[0] = 0.0
+            rates["single"].append(_single(env_id, steps, rng))
+            compiled_us["single"].append(spent[0] / steps * 1e6)
+            spent[0] = 0.0
+            rates[f"native {n}"].append(_vector(env_id, "native", n, steps, rng))
+            compiled_us["native"].append(spent[0] / (max(1, steps // n) * n) * 1e6)
+            rates[f"sync {n}"].append(_vector(env_id, "sync", n, steps, rng))
+            rates[f"sb3 dummy {n}"].append(_vector(env_id, "sb3", n, steps, rng))
+    finally:
+        physics_module.run_physics_steps = compiled
     out = {k: statistics.median(v) for k, v in rates.items()}
     out["physics share"], out["compiled share"], out["mujoco share"] = physics_share(env_id, steps)
     out["call overhead"] = call_overhead_us(env_id)
