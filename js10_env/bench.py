@@ -495,6 +495,13 @@ _MATRIX_TEXT = {
 }
 
 
+_VERDICT_TEXT = {
+    "thesis": ("best thesis variant", "On plants they never saw: the -v1 verdicts"),
+    "servo": ("servo alone", "The -v1 policies against the servo alone (information)"),
+}
+"""results.md's verdict table per comparator: (what the learned policy is compared with, title)."""
+
+
 def split_matrix_markdown(records: Sequence[EvalResult], against: str = "thesis") -> str:
     """The -v1 verdicts in one table: a row per task, a column per split row (nominal,
     randomized, each OOD plant); every cell from :func:`split_verdicts` against ``against``
@@ -548,9 +555,8 @@ def split_verdict_markdown(records: Sequence[EvalResult], against: str = "thesis
             lines.append(f"| {env_id} | {where} | {text} | {verdict} |")
     if not lines:
         return ""
-    versus = "best thesis variant" if against == "thesis" else "servo alone"
+    versus, title = _VERDICT_TEXT[against]
     head = f"| task | split | learned vs {versus} (learned vs baseline mean) | verdict |\n|---|---|---|---|\n"
-    title = "On plants they never saw: the -v1 verdicts" if against == "thesis" else "The -v1 policies against the servo alone (information)"
     return f"#### {title}\n\n" + head + "\n".join(lines) + "\n"
 
 
