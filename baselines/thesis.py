@@ -160,6 +160,12 @@ _JOINT_LIMIT_GAIN = 200.0
 # in none from k_o 1 (f_0 0.3-0.6 m), k_o 5 at f_0 0.3 m tracking best; eq. 4.18-4.19 on every axis and
 # the quadratic profile are best at Kd 100, eps_th 0.05 m as the linear z-only one; eq. 4.16 as
 # printed is best at k_pf 0.25 1/kg, k_if 30 1/(kg s) (0.13 N force RMSE, contact at 2.6 s).
+# The second readings (benchmarks/tune_baselines.py --only readings, by the same rules): eq. 4.19's
+# parabolic profile is best at Kd 100, eps_th 0.02 m (26.9 N at 1.40 s; at eps_th 0.05 m it touches
+# after 3 s); eq. 4.6 with the tool's Lambda(X) ends no tuning episode early for k_o 1e-3-1e-2 and
+# tracks best at 5e-3 (0.512 mm, 43 mm clearance).
+_PARABOLIC_THRESHOLD = 0.02
+_TOOL_INERTIA_GAIN = 5e-3
 _TWO_SIDED_GAIN = 5.0
 _THESIS_PSP_GAIN, _THESIS_PSP_INFLUENCE = 5.0, 0.3
 _PRINTED_FORCE = {"force_law": "printed", "force_kp": 0.25, "force_ki": 30.0}
@@ -204,6 +210,14 @@ _VARIANTS = (
     BaselineVariant("obstacle-off", "JS10/ObstacleCircling-v0", {"obstacle_avoidance": False}, "circle, no potential field", "Fig. 5.15", {"kp": _FREE_KP}),
     BaselineVariant(
         "obstacle-on", "JS10/ObstacleCircling-v0", {"obstacle_avoidance": True}, "circle, link potential fields (eq. 4.5-4.7)", "Fig. 5.16", {"kp": _FREE_KP}
+    ),
+    BaselineVariant(
+        "obstacle-on-tool-inertia",
+        "JS10/ObstacleCircling-v0",
+        {"obstacle_avoidance": True, "obstacle_inertia": "tool", "obstacle_gain": _TOOL_INERTIA_GAIN},
+        "eq. 4.5-4.7 with eq. 4.6's Lambda(X) read as the tool's (eq. 3.31) for every PSP",
+        "Fig. 5.16 (eq. 4.6's Lambda(X) as the tool's)",
+        {"kp": _FREE_KP},
     ),
     BaselineVariant(
         "obstacle-on-thesis-psps",
@@ -253,6 +267,14 @@ _VARIANTS = (
         "eq. 4.19 with the quadratic profile Kd (1 - eps/eps_th)^2 that thesis 5.5's text describes",
         "Fig. 5.19 (the text of 5.5)",
         {"kp": _POLISH_KP, "kd_approach": _KD_APPROACH, "approach_threshold": _APPROACH_THRESHOLD},
+    ),
+    BaselineVariant(
+        "polishing-eq4.19-parabolic",
+        "JS10/Polishing-v0",
+        {"approach_damping_profile": "parabolic"},
+        "eq. 4.19 with the other reading of thesis 5.5's second-order curve, Kd (1 - (eps/eps_th)^2)",
+        "Fig. 5.19 (the text of 5.5, read the other way)",
+        {"kp": _POLISH_KP, "kd_approach": _KD_APPROACH, "approach_threshold": _PARABOLIC_THRESHOLD},
     ),
     BaselineVariant(
         "polishing-eq4.16-printed",

@@ -5,11 +5,12 @@ would tune the controller on the real cell: a small grid, a few randomized episo
 seeds (2_000_000 + i) that neither training (0..) nor scoring (1_000_000 + i) uses. The rule per
 task is printed with the table; the chosen values are the ones written in baselines/thesis.py.
 
-Run: python benchmarks/tune_baselines.py [--episodes 3] [--only freemotion singular obstacle polishing printed]
+Run: python benchmarks/tune_baselines.py [--episodes 3] [--only freemotion singular obstacle polishing printed readings]
 
 ``printed`` sweeps the gains of the variants that run a law as the thesis prints it (the
 ``*-printed``, ``*-quadratic``, ``*-two-sided`` and ``*-thesis-psps`` variants), by the same rule
-as the variant they sit next to.
+as the variant they sit next to. ``readings`` sweeps those of the second readings of a printed
+symbol (``polishing-eq4.19-parabolic``, ``obstacle-on-tool-inertia``), by the same rules.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ def show(label: str, metrics: dict[str, float], names: tuple[str, ...]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=3)
-    parser.add_argument("--only", nargs="*", default=["freemotion", "singular", "obstacle", "polishing", "printed"])
+    parser.add_argument("--only", nargs="*", default=["freemotion", "singular", "obstacle", "polishing", "printed", "readings"])
     args = parser.parse_args()
     n = args.episodes
     t0 = time.perf_counter()
@@ -92,7 +93,26 @@ def main() -> None:
             show(f"kd_contact={kd:g}", score("JS10/Polishing-v0", {}, {"kp": 1600.0, "kd_contact": kd}, n), names)
     if "printed" in args.only:
         printed_laws(n)
+    if "readings" in args.only:
+        second_readings(n)
     print(f"done in {time.perf_counter() - t0:.0f} s")
+
+
+def second_readings(n: int) -> None:
+    """The sweeps of the second readings: eq. 4.19's parabolic profile (by the quadratic one's rule)
+    and eq. 4.6 with the tool's Lambda(X) (by obstacle-on's rule for k_o)."""
+    names = ("impact_peak_N", "time_to_contact_s", "force_rmse_N", "path_rmse_mm", "contact_lost_fraction", "terminated")
+    print(f"Polishing, eq. 4.19 parabolic, Kd and eps_th (kp = 2500, {max(n, 5)} episodes): rule = lowest impact peak with time to contact <= 3 s")
+    for threshold in (0.02, 0.05, 0.1, 0.2):
+        for kd in (40.0, 60.0, 80.0, 100.0):
+            gains = {"kp": 2500.0, "kd_approach": kd, "approach_threshold": threshold}
+            show(f"kd_approach={kd:g} eps_th={threshold:g} m", score("JS10/Polishing-v0", {"approach_damping_profile": "parabolic"}, gains, max(n, 5)), names)
+    names = ("position_rmse_mm", "min_clearance_mm", "collision_count", "terminated")
+    print(f"ObstacleCircling, eq. 4.6 with the tool's Lambda(X), k_o (kp = 2500, {max(n, 10)} episodes):")
+    print("  rule = no collision and no early end, then lowest RMSE")
+    for gain in (1e-3, 2e-3, 5e-3, 1e-2):
+        kwargs = {"obstacle_inertia": "tool", "obstacle_gain": gain}
+        show(f"obstacle_gain={gain:g}", score("JS10/ObstacleCircling-v0", kwargs, {"kp": 2500.0}, max(n, 10)), names)
 
 
 def printed_laws(n: int) -> None:

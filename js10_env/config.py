@@ -26,13 +26,17 @@ MODEL_DYNAMICS: tuple[str, ...] = ("auto", "compiled", "pinocchio")
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
 DAMPING_AXES: tuple[str, ...] = ("normal", "all")
 OBSTACLE_POINTS: tuple[str, ...] = ("segments", "thesis")
+OBSTACLE_INERTIAS: tuple[str, ...] = ("point", "tool")
+"""Whose inertia is eq. 4.6's Lambda(X): each PSP's own (``point``) or the tool's (``tool``)."""
 BOOL_OPTIONS: tuple[str, ...] = (
     "thesis_setting", "exact_plant", "plant_randomization", "obstacle_avoidance", "terminate_on_collision", "record_trace", "null_space_actions",
     "thesis_literal",
 )  # fmt: skip
 """The options that must be True or False."""
-THESIS_LITERAL_ENV: dict[str, str] = {"approach_damping_axes": "all", "approach_damping_profile": "linear", "obstacle_points": "thesis"}
-"""The env options that ``thesis_literal=True`` sets (the printed eq. 4.18-4.19 and 4.5)."""
+THESIS_LITERAL_ENV: dict[str, str] = {
+    "approach_damping_axes": "all", "approach_damping_profile": "linear", "obstacle_points": "thesis", "obstacle_inertia": "tool",
+}  # fmt: skip
+"""The env options that ``thesis_literal=True`` sets (the printed eq. 4.18-4.19, 4.5 and 4.6)."""
 THESIS_LITERAL_OSC: dict[str, Any] = {
     "force_law": "printed", "singularity_potential": "two_sided", "compensate_null_space_bias": False, "inertia_inverse": "plain",
 }  # fmt: skip
@@ -106,8 +110,9 @@ class EnvConfig:
     force-controlled z axis only, through Lambda; ``all`` on every task axis, as printed (added
     to the motion law, so it also damps the tangential tracking)."""
     approach_damping_profile: str = "linear"
-    """Eq. 4.19's gain profile: ``linear``, Kd (1 - eps/eps_th), as printed; ``quadratic``,
-    Kd (1 - eps/eps_th)^2, the "second-order curve" of thesis 5.5's text."""
+    """Eq. 4.19's gain profile: ``linear``, Kd (1 - eps/eps_th), as printed; the "second-order
+    curve" of thesis 5.5's text read two ways: ``quadratic``, Kd (1 - eps/eps_th)^2 (the gain
+    starts flat at the threshold), ``parabolic``, Kd (1 - (eps/eps_th)^2) (it ends flat at contact)."""
     approach_threshold: float = 0.1
     """eps_threshold of eq. 4.19 (m): :meth:`~js10_env.env.JS10Env.action_for`'s default and
     the ``fixed_gains`` mode's value."""
@@ -137,6 +142,12 @@ class EnvConfig:
     and tool collision segment the point closest to the obstacle (the whole link surface);
     ``thesis``, the origins of joints 2-5 and the tool tip, as the thesis (points: their clearance
     is the distance to the sphere's surface, so a link between two origins can touch it)."""
+    obstacle_inertia: str = "point"
+    """Whose inertia is Lambda(X) in eq. 4.6, Gamma_o = sum_i J_i^T Lambda(X) F*_psp_i:
+    ``point`` (default), each PSP's own translational inertia (J_i A^-1 J_i^T)^-1, so F*_psp is
+    that point's acceleration (Khatib 1986); ``tool``, the tool's (J_v A^-1 J_v^T)^-1 for every
+    PSP, the printed symbol as the thesis uses it from eq. 3.31 on (the end effector's kinetic
+    energy matrix), which ``thesis_literal`` selects."""
     joint_limit_gain: float = 0.0
     """Gain (1/s^2, >= 0) of the null-space joint-limit potential (beyond the thesis,
     :func:`~js10_env.control.osc.joint_limit_torque`); 0 leaves it off, as in the thesis."""
@@ -252,6 +263,7 @@ class EnvConfig:
         _choice("approach_damping_axes", self.approach_damping_axes, DAMPING_AXES)
         _choice("approach_damping_profile", self.approach_damping_profile, APPROACH_PROFILES)
         _choice("obstacle_points", self.obstacle_points, OBSTACLE_POINTS)
+        _choice("obstacle_inertia", self.obstacle_inertia, OBSTACLE_INERTIAS)
         if self.render_mode is not None:
             _choice("render_mode", self.render_mode, RENDER_MODES)
         for name in BOOL_OPTIONS:

@@ -137,7 +137,10 @@ class JS10Env(gym.Env):
         if self.task.name != "ObstacleCircling":
             return None
         segments = thesis_points() if self.config.obstacle_points == "thesis" else link_segments(self.plant.model, self.plant.arm_geoms)
-        return ObstaclePotential(self.model, segments, self.task.obstacle, self.config.obstacle_gain, self.config.obstacle_influence)  # type: ignore[attr-defined]
+        return ObstaclePotential(
+            self.model, segments, self.task.obstacle, self.config.obstacle_gain, self.config.obstacle_influence,  # type: ignore[attr-defined]
+            tool_inertia=self.config.obstacle_inertia == "tool",
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:

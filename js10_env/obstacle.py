@@ -86,10 +86,15 @@ class ObstaclePotential:
         obstacle: the task's obstacle (``center``, ``radius``); the task draws a new one at
             each reset, handed over by :meth:`place`.
         gain, influence: k_o and f(X_o) of eq. 4.7 (validated by the env's config).
+        tool_inertia: eq. 4.6's Lambda(X) as the tool's translational inertia for every PSP
+            (env option ``obstacle_inertia="tool"``), instead of each PSP's own.
     """
 
-    def __init__(self, model: AnalyticModel, segments: list[LinkSegment], obstacle: Any, gain: float, influence: float) -> None:
+    def __init__(
+        self, model: AnalyticModel, segments: list[LinkSegment], obstacle: Any, gain: float, influence: float, tool_inertia: bool = False
+    ) -> None:  # fmt: skip
         self.model = model
+        self.tool_inertia = tool_inertia
         self.segments = segments
         self.segment_frames = [model.frame_id_of(seg.frame) for seg in segments]
         self.obstacle = obstacle
@@ -152,7 +157,7 @@ class ObstaclePotential:
         joints, seg_joint, seg_place, starts, ends, radii = self.kernel_args  # type: ignore[misc]
         return obstacle_psp_torque(
             state.q, state.qd, joints, seg_joint, seg_place, starts, ends, radii, self.center, self.obstacle.radius,
-            self.gain, self.influence, 1e-3, state.mass_matrix_inv, with_torque,
+            self.gain, self.influence, 1e-3, state.mass_matrix_inv, with_torque, state.jacobian, self.tool_inertia,
         )  # fmt: skip
 
     def torque(self, state: Any) -> np.ndarray:
@@ -162,7 +167,8 @@ class ObstaclePotential:
         points, jacs, radii, _, _ = self.points(state, within=self.influence)
         if not points:
             return np.zeros(state.qd.shape[0])
-        torque, _ = obstacle_avoidance_torque(points, jacs, radii, state.mass_matrix_inv, self.obstacle, self.gain, self.influence)
+        tool_jacobian = state.jacobian if self.tool_inertia else None
+        torque, _ = obstacle_avoidance_torque(points, jacs, radii, state.mass_matrix_inv, self.obstacle, self.gain, self.influence, 1e-3, tool_jacobian)
         return torque
 
     def near(self, state: Any, horizon: float) -> bool:

@@ -36,7 +36,7 @@ from js10_env.control.kernels import (
     physics_workspace,
     policy_step_records,
 )
-from js10_env.control.osc import ControlOutput, MotionTarget, joint_limit_torque
+from js10_env.control.osc import APPROACH_PROFILES, ControlOutput, MotionTarget, joint_limit_torque
 from js10_env.errors import ConfigError, InputError
 from js10_env.model import AnalyticModel, ModelState
 from js10_env.obstacle import ObstaclePotential, geom_clearance
@@ -68,8 +68,9 @@ class PhysicsLoop:
         self.terminate_on_collision = config.terminate_on_collision
         self.damp_all_axes = config.approach_damping_axes == "all"
         """Eq. 4.18-4.19's -Kd Xdot on every task axis (as printed) instead of z only."""
-        self.quadratic_profile = config.approach_damping_profile == "quadratic"
-        """Eq. 4.19's profile: quadratic, or linear (as printed)."""
+        self.approach_profile = APPROACH_PROFILES.index(config.approach_damping_profile)
+        """Eq. 4.19's profile as its index in :data:`~js10_env.control.osc.APPROACH_PROFILES`
+        (0: linear, as printed)."""
         self.avoidance = potential is not None and config.obstacle_avoidance
         """Whether the obstacle potential of eq. 4.5-4.7 acts (ObstacleCircling)."""
         self.null_space_actions = config.null_space_actions
@@ -173,6 +174,7 @@ class PhysicsLoop:
             psp = potential.kernel_args  # type: ignore[union-attr]
             floats[sim_loop.F_OBSTACLE_RADIUS], floats[sim_loop.F_OBSTACLE_GAIN] = potential.obstacle.radius, potential.gain  # type: ignore[union-attr]
             floats[sim_loop.F_OBSTACLE_INFLUENCE] = potential.influence  # type: ignore[union-attr]
+            ints[sim_loop.I_TOOL_INERTIA] = int(potential.tool_inertia)  # type: ignore[union-attr]
         else:
             nv = self.model.nv
             psp = (np.zeros((nv, 4, 4)), np.zeros(1, dtype=np.int64), np.zeros((1, 4, 4)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1))
@@ -309,7 +311,7 @@ class PhysicsLoop:
             latched = float(self.contact_latched)
             view["approach"][:] = (
                 task.surface_z, command.kd_approach, command.threshold, command.kd_contact, self.impact_detect_force, latched,
-                float(self.damp_all_axes), float(self.quadratic_profile),
+                float(self.damp_all_axes), float(self.approach_profile),
             )  # fmt: skip
         view["target_rotation"][:] = command.target_rotation
         gains[6][2] = avoid or bool(self.joint_limit_gain) or bool(self.posture_gain)  # flags: a null-space torque computed from the packed state
@@ -434,7 +436,7 @@ class PhysicsLoop:
             if -wrench[2] > self.impact_detect_force:
                 self.contact_latched = True
             distance = float(state.position[2]) - self.task.surface_z
-            gain = approach_damping(distance, command.kd_approach, command.threshold, self.quadratic_profile)  # eq. 4.19
+            gain = approach_damping(distance, command.kd_approach, command.threshold, self.approach_profile)  # eq. 4.19
             if self.contact_latched:
                 gain += command.kd_contact  # eq. 4.18
             if gain > 0:

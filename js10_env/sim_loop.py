@@ -76,9 +76,9 @@ that step's ``mj_step`` did not run (an unstable simulation)."""
 (
     I_STEP_FN, I_OBJVEL_FN, I_MODEL, I_DATA, I_OFF_NCON, I_OFF_NL, I_OFF_CONTACT, I_OFF_EFC_FORCE,
     I_CONTACT_SIZE, I_C_GEOM, I_C_DIM, I_C_EFC_ADDRESS, I_C_POS, I_C_FRAME, I_FRICTION, I_SURFACE_GEOM,
-    I_PAD_GEOM, I_PYRAMIDAL, I_PAD_BODY, I_OBJ_BODY, I_AVOID, I_PENDING,
-) = range(22)  # fmt: skip
-N_INTS = 22
+    I_PAD_GEOM, I_PYRAMIDAL, I_PAD_BODY, I_OBJ_BODY, I_AVOID, I_PENDING, I_TOOL_INERTIA,
+) = range(23)  # fmt: skip
+N_INTS = 23
 """Length of the loop's int64 configuration."""
 # rows of its float64 configuration
 F_MU, F_SLIP, F_FORCE_LIMIT, F_OBSTACLE_RADIUS, F_OBSTACLE_GAIN, F_OBSTACLE_INFLUENCE, F_JL_GAIN, F_JL_MARGIN = range(8)
@@ -388,7 +388,7 @@ if HAVE_NUMBA:
                     null_torque = obstacle_psp_torque(
                         w.q, w.qd, psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
                         obstacle_center, floats[F_OBSTACLE_RADIUS], floats[F_OBSTACLE_GAIN], floats[F_OBSTACLE_INFLUENCE], 1e-3,
-                        w.mass_matrix_inv, True,
+                        w.mass_matrix_inv, True, w.jacobian, ints[I_TOOL_INERTIA] != 0,
                     )[0]  # fmt: skip
                 if jl_gain != 0.0:
                     jl = joint_limit_null_torque(w.q, w.mass_matrix, q_lower, q_upper, jl_gain, jl_margin)

@@ -167,8 +167,16 @@ def test_eq_4_19_profiles_in_closed_form() -> None:
     for d in (-0.01, 0.0, 0.01, 0.025, 0.049, 0.05, 0.2):
         ratio = 1.0 - max(d, 0.0) / 0.05 if d < 0.05 else 0.0
         assert approach_damping(d, 80.0, 0.05) == pytest.approx(80.0 * ratio, abs=1e-12)
-        assert approach_damping(d, 80.0, 0.05, True) == pytest.approx(80.0 * ratio**2, abs=1e-12)
+        assert approach_damping(d, 80.0, 0.05, 1) == pytest.approx(80.0 * ratio**2, abs=1e-12)
         assert approach_damping_gain(d, 80.0, 0.05, "quadratic") == pytest.approx(80.0 * ratio**2, abs=1e-12)
+        x = max(d, 0.0) / 0.05
+        parabolic = 80.0 * (1.0 - x * x) if d < 0.05 else 0.0
+        assert approach_damping(d, 80.0, 0.05, 2) == pytest.approx(parabolic, abs=1e-12)
+        assert approach_damping_gain(d, 80.0, 0.05, "parabolic") == pytest.approx(parabolic, abs=1e-12)
+    # the two readings of the "second-order curve": flat at the threshold, flat at contact
+    h = 1e-6
+    assert approach_damping_gain(0.05 - h, 80.0, 0.05, "quadratic") < 1e-6 < approach_damping_gain(0.05 - h, 80.0, 0.05, "parabolic")
+    assert 80.0 - approach_damping_gain(h, 80.0, 0.05, "parabolic") < 1e-6 < 80.0 - approach_damping_gain(h, 80.0, 0.05, "quadratic")
     with pytest.raises(ConfigError, match="profile"):
         approach_damping_gain(0.01, 80.0, 0.05, "cubic")
 
@@ -198,7 +206,7 @@ def _damping_calls(axes: str, profile: str) -> tuple[list, float, float, float]:
 
 
 @pytest.mark.parametrize("axes", ["normal", "all"])
-@pytest.mark.parametrize("profile", ["linear", "quadratic"])
+@pytest.mark.parametrize("profile", ["linear", "quadratic", "parabolic"])
 def test_approach_damping_acts_on_the_chosen_axes_with_the_chosen_profile(axes: str, profile: str) -> None:
     """Eq. 4.18-4.19: F*_damping = -Kd(eps) Xdot on z only (default) or on every task axis (as
     printed), Kd(eps) by the chosen profile, checked against the closed form at every physics
@@ -210,7 +218,7 @@ def test_approach_damping_acts_on_the_chosen_axes_with_the_chosen_profile(axes: 
         if eps >= threshold:
             continue
         ratio = 1.0 - max(eps, 0.0) / threshold
-        gain = kd * (ratio**2 if profile == "quadratic" else ratio)
+        gain = {"linear": kd * ratio, "quadratic": kd * ratio**2, "parabolic": kd * (1.0 - (1.0 - ratio) ** 2)}[profile]
         if gain <= 0 or extra is None:
             continue
         inside += 1
@@ -274,6 +282,79 @@ def test_thesis_psps_are_the_joint_origins_and_the_tool_tip(spec: ArmSpec) -> No
         np.testing.assert_allclose(torque, expected, rtol=1e-7, atol=1e-9)
         points_list, _, _, worst, _ = potential.points(st)
         assert worst == pytest.approx(clearance, abs=1e-12)
+
+
+def test_eq_4_6_tool_inertia_in_closed_form(spec: ArmSpec) -> None:
+    """obstacle_inertia='tool': Gamma_o = sum_i J_i^T Lambda(X) F*_psp_i with one Lambda(X) =
+    (J_v A^-1 J_v^T)^-1 of the tool frame for every PSP, written out here from Pinocchio's frame
+    Jacobians and np.linalg.inv; on both the kernel's and the numpy path; and it differs from the
+    PSP's own inertia wherever a PSP other than the tool is inside the influence."""
+    model = AnalyticModel(spec)
+    rng = np.random.default_rng(9)
+    gain, influence = 1e-2, 0.3
+    differs = 0
+    for _ in range(5):
+        q = Q_REGULAR + rng.uniform(-0.3, 0.3, 6)
+        st = model.update(q, np.zeros(6))
+        pm, pd = model.model, model.data
+        pin.computeJointJacobians(pm, pd, q)
+        pin.updateFramePlacements(pm, pd)
+        tool = pin.getFrameJacobian(pm, pd, pm.getFrameId("tool_tip"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        lam_tool = np.linalg.inv(tool @ st.mass_matrix_inv @ tool.T)
+        points = {f: pd.oMf[pm.getFrameId(f)].translation.copy() for f in THESIS_PSP_FRAMES}
+        center = points["link4"] + rng.uniform(-0.1, 0.1, 3) + np.array([0.0, 0.0, 0.2])
+        obstacle = SphereObstacle(tuple(center), 0.08)
+        expected = np.zeros(6)
+        for frame, p in points.items():
+            offset = p - center
+            f = np.linalg.norm(offset) - 0.08
+            if f < influence:
+                jac = pin.getFrameJacobian(pm, pd, pm.getFrameId(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+                expected += jac.T @ lam_tool @ (gain * (1.0 / f - 1.0 / influence) / f**2 * offset / np.linalg.norm(offset))
+        tool_potential = ObstaclePotential(model, thesis_points(), obstacle, gain, influence, tool_inertia=True)
+        np.testing.assert_allclose(tool_potential.torque(st), expected, rtol=1e-7, atol=1e-9)
+        if HAVE_NUMBA:  # the numpy path too
+            kernel_args, tool_potential.kernel_args = tool_potential.kernel_args, None
+            np.testing.assert_allclose(tool_potential.torque(st), expected, rtol=1e-7, atol=1e-9)
+            tool_potential.kernel_args = kernel_args
+        own = ObstaclePotential(model, thesis_points(), obstacle, gain, influence).torque(st)
+        differs += bool(np.abs(own - expected).max() > 1e-6 * np.abs(expected).max())
+    assert differs == 5
+
+
+def test_eq_4_6_readings_agree_at_the_tool_itself(spec: ArmSpec) -> None:
+    """A PSP at the tool point has Lambda_i = Lambda(X): the two readings give the same Gamma_o."""
+    model = AnalyticModel(spec)
+    st = model.update(Q_REGULAR, np.zeros(6))
+    obstacle = SphereObstacle(tuple(st.position + np.array([0.0, 0.05, 0.15])), 0.05)
+    tool_only = [thesis_points()[-1]]
+    assert tool_only[0].frame == "tool_tip"
+    own = ObstaclePotential(model, tool_only, obstacle, 1e-2, 0.3).torque(st)
+    tool = ObstaclePotential(model, tool_only, obstacle, 1e-2, 0.3, tool_inertia=True).torque(st)
+    assert np.abs(own).max() > 1e-3
+    np.testing.assert_allclose(tool, own, rtol=1e-9, atol=1e-12)
+
+
+def test_obstacle_inertia_reaches_the_compiled_loop() -> None:
+    """The option reaches both physics paths, which give the same episode, and changes it."""
+    runs = {}
+    for inertia in ("point", "tool"):
+        for loop in ("auto", "per_step"):
+            env = JS10Env(task="ObstacleCircling", obstacle_inertia=inertia, physics_loop=loop)
+            obs, _ = env.reset(seed=5)
+            action = env.action_for(2500.0, 1.0)
+            trajectory = [obs]
+            for _ in range(120):
+                obs, _, terminated, truncated, _ = env.step(action)
+                trajectory.append(obs)
+                if terminated or truncated:
+                    break
+            runs[inertia, loop] = np.concatenate(trajectory)
+    np.testing.assert_array_equal(runs["tool", "auto"], runs["tool", "per_step"])
+    np.testing.assert_array_equal(runs["point", "auto"], runs["point", "per_step"])
+    assert not np.array_equal(runs["point", "auto"], runs["tool", "auto"])
+    with pytest.raises(ConfigError, match="obstacle_inertia"):
+        EnvConfig(task="ObstacleCircling", obstacle_inertia="tcp")
 
 
 def test_thesis_psps_reach_the_env() -> None:

@@ -88,6 +88,8 @@ def test_mujoco_layout_reads_what_the_bindings_read() -> None:
         ({"task": "SingularApproach", "joint_limit_gain": 200.0, "joint_limit_margin": 1.5}, "random"),  # the potential acting
         ({"task": "Polishing"}, "random"),  # contact, friction, F/T noise, the impact latch
         ({"task": "Polishing", "thesis_setting": True}, "thesis"),
+        ({"task": "ObstacleCircling", "obstacle_inertia": "tool"}, "random"),  # eq. 4.6 with the tool's Lambda(X)
+        ({"task": "Polishing", "approach_damping_profile": "parabolic"}, "random"),  # eq. 4.19's other reading
     ],
 )
 def test_compiled_loop_gives_the_step_by_step_episode_to_the_bit(kwargs: dict[str, Any], actions: str) -> None:

@@ -581,6 +581,28 @@ def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int,
 
 
 @_jit
+def translational_inertia(jv: np.ndarray, mass_inv: np.ndarray, floor: float) -> np.ndarray:
+    """Lambda = (J_v A^-1 J_v^T)^-1 of a point with translational Jacobian ``jv`` (3, n), robust
+    as :func:`~js10_env.control.osc.task_inertia` (eq. 3.40)."""
+    n = mass_inv.shape[0]
+    jai = np.zeros((3, n))
+    for a in range(3):
+        for b in range(n):
+            acc = 0.0
+            for m in range(n):
+                acc += jv[a, m] * mass_inv[m, b]
+            jai[a, b] = acc
+    lam_inv = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            acc = 0.0
+            for m in range(n):
+                acc += jai[a, m] * jv[b, m]
+            lam_inv[a, b] = acc
+    return task_inverse(lam_inv, floor)[0]
+
+
+@_jit
 def obstacle_psp_torque(
     q: np.ndarray,
     qd: np.ndarray,
@@ -597,11 +619,17 @@ def obstacle_psp_torque(
     floor: float,
     mass_inv: np.ndarray,
     with_torque: bool,
+    tool_jacobian: np.ndarray,
+    tool_inertia: bool,
 ) -> tuple[np.ndarray, float, float]:
     """Gamma_o = sum_i J_i^T Lambda_i F*_psp_i of eq. 4.5-4.7 over the PSPs of a serial chain of
     z-axis revolute joints (the JS-10 as Pinocchio loads it), with its own forward kinematics:
     oMi = oMi-1 jointPlacement_i Rz(q_i); a segment's PSP is its point closest to the obstacle's
     centre, J_i its translational Jacobian, z_k x (x_i - o_k) for the joints k up to its body's.
+
+    Lambda_i is the PSP's own translational inertia (J_i A^-1 J_i^T)^-1, or with ``tool_inertia``
+    the printed Lambda(X) read as the tool's (the thesis's symbol for the end effector's, eq.
+    3.31): one (J_v A^-1 J_v^T)^-1 for every PSP, J_v the first three rows of ``tool_jacobian``.
 
     Returns (Gamma_o (n,), the smallest PSP clearance, the fastest PSP speed |J_i qdot|). With
     ``with_torque`` False only the clearance and speed are computed. Same law as
@@ -631,6 +659,8 @@ def obstacle_psp_torque(
     worst = math.inf
     fastest = 0.0
     jv = np.empty((3, n))
+    tool_lam = np.empty((3, 3))
+    have_tool_lam = False
     for g in range(segment_joint.shape[0]):
         j = segment_joint[g]
         sp = segment_placements[g]
@@ -683,22 +713,13 @@ def obstacle_psp_torque(
         force[0], force[1], force[2] = magnitude * dx / dist, magnitude * dy / dist, magnitude * dz / dist
         if force[0] == 0.0 and force[1] == 0.0 and force[2] == 0.0:
             continue
-        # Lambda_i = (J_i A^-1 J_i^T)^-1, robust as task_inertia (eq. 3.40)
-        jai = np.zeros((3, n))
-        for a in range(3):
-            for b in range(n):
-                acc = 0.0
-                for m in range(n):
-                    acc += jv[a, m] * mass_inv[m, b]
-                jai[a, b] = acc
-        lam_inv = np.empty((3, 3))
-        for a in range(3):
-            for b in range(3):
-                acc = 0.0
-                for m in range(n):
-                    acc += jai[a, m] * jv[b, m]
-                lam_inv[a, b] = acc
-        lam = task_inverse(lam_inv, floor)[0]
+        if tool_inertia:  # the printed Lambda(X) as the tool's, the same for every PSP
+            if not have_tool_lam:
+                tool_lam = translational_inertia(tool_jacobian[:3], mass_inv, floor)
+                have_tool_lam = True
+            lam = tool_lam
+        else:
+            lam = translational_inertia(jv, mass_inv, floor)
         task_force = np.empty(3)
         for a in range(3):
             task_force[a] = lam[a, 0] * force[0] + lam[a, 1] * force[1] + lam[a, 2] * force[2]
@@ -792,14 +813,19 @@ def joint_limit_null_torque(q: np.ndarray, mass: np.ndarray, lower: np.ndarray, 
 
 
 @_jit
-def approach_damping(distance: float, kd: float, threshold: float, quadratic: bool = False) -> float:
-    """Eq. 4.19: Kd (1 - eps/eps_th) inside the threshold (``quadratic``: Kd (1 - eps/eps_th)^2,
-    the "second-order curve" of thesis 5.5), 0 outside; as
-    :func:`~js10_env.control.osc.approach_damping_gain`, which checks its arguments."""
+def approach_damping(distance: float, kd: float, threshold: float, profile: int = 0) -> float:
+    """Eq. 4.19: Kd (1 - eps/eps_th) inside the threshold (``profile`` 0, as printed), 0 outside.
+    Thesis 5.5's text says Kd grows "as a second-order curve", read two ways: profile 1,
+    Kd (1 - eps/eps_th)^2 (zero slope where the damping starts); profile 2, Kd (1 - (eps/eps_th)^2)
+    (zero slope at contact). As :func:`~js10_env.control.osc.approach_damping_gain`, which checks
+    its arguments."""
     if distance >= threshold:
         return 0.0
+    if profile == 2:
+        x = max(distance, 0.0) / threshold
+        return kd * (1.0 - x * x)
     ratio = 1.0 - max(distance, 0.0) / threshold
-    return kd * (ratio * ratio) if quadratic else kd * ratio
+    return kd * (ratio * ratio) if profile == 1 else kd * ratio
 
 
 def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
@@ -818,7 +844,7 @@ def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
     * the inputs held over a policy step: target_rotation (3, 3), ft_tare (6,), ft_address (2,
       int: force and torque sensor addresses), approach (8,: surface height, Kd, eps_th,
       after-impact Kd, impact detection force, latched 0/1, damping on every task axis 0/1,
-      quadratic eq. 4.19 profile 0/1), torque_limit (n,), zero_null (n,);
+      eq. 4.19 profile 0/1/2, :data:`~js10_env.control.osc.APPROACH_PROFILES`' index), torque_limit (n,), zero_null (n,);
     * scratch: wrench (6,, the F/T reading), extra (6,, the extra F* of eq. 4.18-4.19);
     * the policy step's records, one row per physics step: torques (frame_skip, n), demands,
       speeds, orientation_errors (frame_skip,), positions (frame_skip, 3).
@@ -910,7 +936,7 @@ def physics_step(
         rotate_wrench(ft_xmat, sensordata, address[0], address[1], w.ft_tare, ft_noise[row], wrench)
         if -wrench[2] > approach[4]:
             approach[5] = 1.0
-        gain = approach_damping(position[2] - approach[0], approach[1], approach[2], approach[7] != 0.0)  # eq. 4.19
+        gain = approach_damping(position[2] - approach[0], approach[1], approach[2], int(approach[7]))  # eq. 4.19
         if approach[5] != 0.0:
             gain += approach[3]  # eq. 4.18
         if gain > 0:

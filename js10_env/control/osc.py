@@ -146,21 +146,23 @@ def motion_command(
     return desired_acceleration - kv * velocity_error - kp * error
 
 
-APPROACH_PROFILES: tuple[str, ...] = ("linear", "quadratic")
-"""The eq. 4.19 profiles: ``linear`` as printed, ``quadratic`` as thesis 5.5's text describes."""
+APPROACH_PROFILES: tuple[str, ...] = ("linear", "quadratic", "parabolic")
+"""The eq. 4.19 profiles: ``linear`` as printed, Kd (1 - eps/eps_th); thesis 5.5's "second-order
+curve" read two ways, ``quadratic`` Kd (1 - eps/eps_th)^2 and ``parabolic`` Kd (1 - (eps/eps_th)^2)."""
 
 
 def approach_damping_gain(distance: float, kd: float, threshold: float, profile: str = "linear") -> float:
     """Distance-dependent damping gain of eq. 4.19: Kd (1 - eps/eps_th) inside the threshold, 0 outside.
 
-    ``profile="quadratic"`` uses Kd (1 - eps/eps_th)^2, the "second-order curve" of thesis 5.5.
-    The damping acceleration is then F*_damping = -gain Xdot (eq. 4.18).
+    ``profile="quadratic"`` uses Kd (1 - eps/eps_th)^2 and ``"parabolic"`` Kd (1 - (eps/eps_th)^2),
+    the two readings of thesis 5.5's "second-order curve". The damping acceleration is then
+    F*_damping = -gain Xdot (eq. 4.18).
     """
     if threshold <= 0:
         raise ConfigError(f"threshold must be > 0 m, got {threshold!r}")
     if profile not in APPROACH_PROFILES:
         raise ConfigError(f"profile must be one of {list(APPROACH_PROFILES)}, got {profile!r}")
-    return approach_damping(distance, kd, threshold, profile == "quadratic")  # the env's compiled step uses the same
+    return approach_damping(distance, kd, threshold, APPROACH_PROFILES.index(profile))  # the env's compiled step uses the same
 
 
 # --------------------------------------------------------------------------- null-space torques
@@ -239,19 +241,29 @@ def obstacle_avoidance_torque(
     gain: float,
     influence: float,
     floor: float = 1e-3,
+    tool_jacobian: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """Gamma_o = sum_i J_i^T Lambda_i F*_psp_i (eq. 4.5-4.6) and the smallest PSP clearance.
 
-    Lambda_i is the PSP's own (robust) task inertia, so F*_psp is an acceleration as in the
-    thesis. Project the result with N^T to keep the main task undisturbed (thesis 4.3).
+    Lambda_i is the PSP's own (robust) task inertia, so F*_psp is an acceleration of that point
+    (Khatib 1986). With ``tool_jacobian`` (the tool's Jacobian, (3, n) or (6, n)), every PSP takes
+    the printed Lambda(X) read as the tool's, (J_v A^-1 J_v^T)^-1 of its translational rows J_v
+    (Lambda(X) is the thesis's symbol for the end effector's inertia, eq. 3.31). Project the
+    result with N^T to keep the main task undisturbed (thesis 4.3).
     """
     torque = np.zeros(mass_matrix_inv.shape[0])
     min_clearance = math.inf
+    tool_lam = None
     for point, jac, radius in zip(points, point_jacobians, point_radii, strict=True):
         force, clearance = obstacle_potential_force(point, radius, obstacle, gain, influence)
         min_clearance = min(min_clearance, clearance)
         if force.any():
-            lam, _ = task_inertia(jac, mass_matrix_inv, "robust", floor)
+            if tool_jacobian is None:
+                lam, _ = task_inertia(jac, mass_matrix_inv, "robust", floor)
+            else:
+                if tool_lam is None:
+                    tool_lam, _ = task_inertia(np.asarray(tool_jacobian)[:3], mass_matrix_inv, "robust", floor)
+                lam = tool_lam
             torque += jac.T @ (lam @ force)
     return torque, min_clearance
 
