@@ -160,7 +160,10 @@ ENV_BOOLS = (
 ENV_NAMES = {"task": TASKS, "action_mode": ("variable_impedance", "fixed_gains"), "physics_loop": ("auto", "per_step", "compiled")}
 ENV_NAMES |= {"model_dynamics": ("auto", "compiled", "pinocchio"), "render_mode": ("rgb_array", "human")}
 ENV_NAMES |= {"offset_mode": ("absolute", "incremental"), "observation_reference_time": ("step_end", "measurement")}
-ENV_LAWS = {"approach_damping_axes": ("normal", "all"), "approach_damping_profile": ("linear", "quadratic"), "obstacle_points": ("segments", "thesis")}
+ENV_LAWS = {
+    "approach_damping_axes": ("normal", "all"), "approach_damping_profile": ("linear", "quadratic", "parabolic"),
+    "obstacle_points": ("segments", "thesis"), "obstacle_inertia": ("point", "tool"),
+}  # fmt: skip
 """The env's printed-law choices (docs/fidelity.md)."""
 ENV_NAMES |= ENV_LAWS
 ENV_OTHER = {"plant_effects", "plant_ranges", "plant", "osc", "circling_setting", "residual_base", "reward_weights", "observation_extras"}
