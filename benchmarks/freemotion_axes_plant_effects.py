@@ -11,8 +11,11 @@ the tool's mobility |J A^-1| (Frobenius); the tool acceleration of the payload's
 |J A^-1 J^T m g| (m/s^2).
 
 The two experiments differ in more than the axes (r = 0.2 m at z = 0.9 m against r = 0.3 m at
-z = 1.3 m, other start poses). The last column runs the 3-axis law on the 6-axis experiment (its
-circle from its start pose) and says how far it got: the axis count alone would be compared there.
+z = 1.3 m, other start poses), so the 3-axis law also runs the 6-axis experiment (its circle from its
+start pose): alone, where its free null space lets joint 4 drift into its limit before the end
+(the last column says when), and with the null-space joint-limit potential (gain 200), which keeps
+it off the limit without acting on the task (eq. 3.41's projection). That row compares the axis
+count alone.
 
 Run: python benchmarks/freemotion_axes_plant_effects.py
 """
@@ -58,11 +61,12 @@ def six_axis_setting() -> tuple[Circle, np.ndarray]:
     return circle, q0
 
 
-def episode(variant: str, effects: PlantEffects, setting: tuple[Circle, np.ndarray] | None = None) -> dict[str, Any]:
+def episode(variant: str, effects: PlantEffects, setting: tuple[Circle, np.ndarray] | None = None, joint_limit_gain: float = 0.0) -> dict[str, Any]:
     """One thesis-setting episode of ``baseline:<variant>`` (see the module docstring for what is
     measured). ``setting``: run on that circle from that pose instead of the variant's own."""
     resolved = resolve_policy(f"baseline:{variant}", ENV_ID)
-    env = gym.make(ENV_ID, **{**resolved.env_kwargs, "thesis_setting": True, "plant_effects": effects})
+    kwargs = {**resolved.env_kwargs, "thesis_setting": True, "plant_effects": effects, "joint_limit_gain": joint_limit_gain}
+    env = gym.make(ENV_ID, **kwargs)
     agent = resolved.factory(env)
     u: Any = env.unwrapped
     if setting is not None:  # position-only IK from the 6-axis pose returns that pose
@@ -95,14 +99,17 @@ def main() -> None:
     warnings.simplefilter("ignore")
     setting = six_axis_setting()
     columns = ("RMSE mm", "|tau| N m", "|JA^-1 tau|", "|JA^-1|", "|JA^-1J^T mg|")
-    print(f"{'plant':15s} {'law':7s} " + " ".join(f"{c:>13s}" for c in columns) + "   3-axis law on the 6-axis circle")
+    print(f"{'plant':15s} {'law':36s} " + " ".join(f"{c:>13s}" for c in columns) + "  ended")
     for name, effects in plants().items():
-        cross = episode("freemotion-3dof", effects, setting)
-        for law in ("3 axes", "6 axes"):
-            r = episode(f"freemotion-{law[0]}dof", effects)
+        runs = (
+            ("3 axes", episode("freemotion-3dof", effects)),
+            ("6 axes", episode("freemotion-6dof", effects)),
+            ("3 axes on the 6-axis circle", episode("freemotion-3dof", effects, setting)),
+            ("the same, joint-limit potential", episode("freemotion-3dof", effects, setting, joint_limit_gain=200.0)),
+        )
+        for law, r in runs:
             values = (r["rmse"], r["tau"], r["disturbance"], r["mobility"], r["payload"])
-            extra = f"   {cross['rmse']:.4f} mm, {cross['ended']} after {cross['steps']} steps" if law == "3 axes" else ""
-            print(f"{name:15s} {law:7s} " + " ".join(f"{v:13.4f}" for v in values) + extra)
+            print(f"{name:15s} {law:36s} " + " ".join(f"{v:13.4f}" for v in values) + f"  {r['ended']} after {r['steps']} steps")
 
 
 if __name__ == "__main__":
