@@ -2,7 +2,8 @@
 thesis"), each checked against an expectation computed here, not by the code path under test:
 
 1. Fig. 5.7 on the exact plant: the 6-axis FreeMotion task tracks worse than the 3-axis one (as the
-   thesis reports); on the default realistic plant the order reverses.
+   thesis reports); on the default realistic plant the order reverses, also with both laws on the
+   6-axis circle.
 2. Without null-space bias compensation (the literal Gamma = J^T F + N^T Gamma_0) the redundant
    joints sag under gravity: the 3-axis tasks hit the pedestal within 2 s; the default runs the
    episode out, and the 6-axis task (no null space) does not care.
@@ -71,6 +72,36 @@ def test_fig_5_7_six_axes_worse_on_exact_plant_better_on_realistic() -> None:
     assert 0.3 < real3 < 1.2 and 0.1 < real6 < 0.6, (real3, real6)
     # the realistic plant's friction and damping dominate the tracking error
     assert real3 > 10 * exact3 and real6 > 5 * exact6
+
+
+def _three_axes_on_the_six_axis_circle(exact: bool) -> tuple[float, int]:
+    """The 3-axis law on the 6-axis experiment (its circle from its start pose) with the null-space
+    joint-limit potential: (position RMSE mm, policy steps)."""
+    six = gym.make("JS10/FreeMotion-v0", task_dof=6, thesis_setting=True)
+    six.reset(seed=0)
+    circle, q0 = six.unwrapped.task.nominal, six.unwrapped.physics.state.q.copy()
+    var = BASELINES["freemotion-3dof"]
+    env = gym.make(var.env_id, **{**var.env_kwargs, "thesis_setting": True, "exact_plant": exact, "joint_limit_gain": 200.0})
+    env.unwrapped.task.nominal, env.unwrapped.task.q_seed = circle, q0
+    policy = ThesisPolicy(env, **var.gains)
+    obs, _ = env.reset(seed=0)
+    assert np.allclose(env.unwrapped.physics.state.q, q0, atol=1e-9)  # the 6-axis start pose
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            break
+    return info["episode_metrics"]["position_rmse_mm"], env.unwrapped.steps
+
+
+def test_fig_5_7_reversal_is_the_axis_count_on_the_same_circle() -> None:
+    """docs/fidelity.md: on the 6-axis circle from its start pose, the 3-axis law (kept off joint
+    4's limit by the null-space joint-limit potential) still tracks better than the 6-axis law on the
+    exact plant and worse on the realistic one (measured 0.0126 vs 0.0160 mm, 0.648 vs 0.221 mm)."""
+    exact3, steps_exact = _three_axes_on_the_six_axis_circle(True)
+    real3, steps_real = _three_axes_on_the_six_axis_circle(False)
+    exact6, real6 = _rmse_mm("freemotion-6dof", True), _rmse_mm("freemotion-6dof", False)
+    assert steps_exact == steps_real == 250  # the whole circle
+    assert exact3 < 0.9 * exact6 and real3 > 2.0 * real6, (exact3, exact6, real3, real6)
 
 
 @pytest.mark.parametrize("exact", [True, False], ids=["exact", "realistic"])
