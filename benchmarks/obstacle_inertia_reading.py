@@ -9,7 +9,12 @@ the thesis setting on the exact and the realistic plant (one episode each), then
 randomized episodes (seeds 1 000 000..): tracking RMSE (mm), smallest clearance (mm), episodes that
 ended early (a collision or a joint limit) and the RMS of Gamma_o over the policy steps (N m).
 
-Run: python benchmarks/obstacle_inertia_reading.py [--episodes 10]
+Then, for ``obstacle-on`` on ``--trace-episodes`` randomized episodes each way, why: the size of the
+inertia of each PSP within the potential's influence against the tool's (spectral norms, at every
+policy step), and how far the null space swings (per joint, the largest |q - q_start| of an
+episode, averaged over the episodes).
+
+Run: python benchmarks/obstacle_inertia_reading.py [--episodes 10] [--trace-episodes 40]
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import js10_env  # noqa: F401 - registers the ids
+from js10_env.control.osc import task_inertia
 from js10_env.evaluation import DEFAULT_SEED, evaluate, resolve_policy
 
 VARIANTS = ("obstacle-on", "obstacle-on-thesis-psps")
@@ -62,9 +68,45 @@ def row(variant: str, inertia: str, label: str, env_kwargs: dict[str, Any], epis
     )
 
 
+def inertia_trace(inertia: str, episodes: int) -> str:
+    """``obstacle-on`` with ``obstacle_inertia=inertia``: the episodes' ends, the PSP/tool inertia
+    ratios of the PSPs within the influence, and the mean largest joint excursions (rad)."""
+    resolved = resolve_policy("baseline:obstacle-on", ENV_ID)
+    env = gym.make(ENV_ID, **{**resolved.env_kwargs, "obstacle_inertia": inertia})
+    agent = resolved.factory(env)
+    u: Any = env.unwrapped
+    ratios: list[float] = []
+    excursions, ends = [], {}
+    for i in range(episodes):
+        obs, _ = env.reset(seed=DEFAULT_SEED + i)
+        start, state, largest = np.array([True]), None, np.zeros(6)
+        while True:
+            action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
+            start = np.array([False])
+            obs, _, terminated, truncated, info = env.step(action)
+            s, potential = u.physics.state, u.obstacle_potential
+            tool = np.linalg.norm(task_inertia(s.jacobian[:3], s.mass_matrix_inv, "robust", 1e-3)[0], 2)
+            for jac in potential.points(s, within=potential.influence)[1]:
+                ratios.append(float(np.linalg.norm(task_inertia(jac, s.mass_matrix_inv, "robust", 1e-3)[0], 2)) / tool)
+            largest = np.maximum(largest, np.abs(s.q - u.q_start))
+            if terminated or truncated:
+                break
+        if terminated:
+            ends[info["termination"]] = ends.get(info["termination"], 0) + 1
+        excursions.append(largest)
+    env.close()
+    r = np.array(ratios)
+    swing = " ".join(f"{v:.2f}" for v in np.mean(excursions, axis=0))
+    return (
+        f"{inertia:6s} ended early {sum(ends.values())} of {episodes} {ends}; |Lambda_i| / |Lambda_tool| median {np.median(r):.2f}, "
+        f"90th percentile {np.percentile(r, 90):.2f}, largest {r.max():.1f} ({r.size} PSP-steps); joint swing (rad) {swing}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--trace-episodes", type=int, default=40)
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     print(f"{'baseline':24s} {'Lambda':6s} {'setting':22s} {'RMSE mm':>9s} {'clearance mm':>13s} {'ended early':>11s} {'|Gamma_o| N m':>12s}")
@@ -76,6 +118,9 @@ def main() -> None:
                 (f"randomized ({args.episodes})", {}, args.episodes),
             ):
                 print(row(variant, inertia, label, kwargs, n))
+    print(f"\nobstacle-on, {args.trace_episodes} randomized episodes each way:")
+    for inertia in ("point", "tool"):
+        print(inertia_trace(inertia, args.trace_episodes))
 
 
 if __name__ == "__main__":
