@@ -15,7 +15,7 @@ import pytest
 
 import js10_env  # noqa: F401 - registers the ids
 from js10_env.actions import FORCE_SERVO_CONTACT_GAP, ForceServoGate
-from js10_env.baselines import BASELINES
+from js10_env.baselines import BASELINES, ThesisPolicy
 from js10_env.errors import ConfigError
 from js10_env.evaluation import evaluate_split
 from js10_env.tasks import PolishingTask
@@ -117,3 +117,28 @@ def test_the_servo_needs_the_force_task() -> None:
     with pytest.raises(ConfigError, match="force_servo_gain > 0 .* needs task 'Polishing'"):
         gym.make("JS10/FreeMotion-v1", force_servo_gain=10.0)
     gym.make("JS10/FreeMotion-v1", force_servo_gain=0.0).close()  # off is fine anywhere
+
+
+def _integral_at_first_contact(contact_threshold: float) -> tuple[float, float]:
+    """The tuned eq. 4.19 baseline on Polishing-v1's ``noisy_ft`` plant: (the OSC force
+    integrator's z value at the first policy step that touched the workpiece, that step's time)."""
+    var = BASELINES["polishing-eq4.19"]
+    env = gym.make("JS10/Polishing-v1", **var.env_kwargs, plant="noisy_ft", osc={"contact_threshold": contact_threshold})
+    policy = ThesisPolicy(env, **var.gains)
+    obs, _ = env.reset(seed=1_000_000)
+    u = env.unwrapped
+    while True:
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        if u.step_force_peak > 0.0 or terminated or truncated:
+            return float(u.physics.controller.force_integral[2]), float(u.time)
+
+
+def test_ft_noise_opens_the_integrators_contact_gate_in_free_flight() -> None:
+    """docs/known-gaps.md: on noisy_ft (1 N rms) the 1 N contact gate opens on noise, and the force
+    integrator reaches its anti-windup limit toward the downward set-point before the tool touches;
+    with the gate above the noise it has not run, and the tool touches much later."""
+    limit = BASELINES["polishing-eq4.19"].env_kwargs.get("osc", {}).get("force_integral_limit", 5.0)
+    fooled, t_fooled = _integral_at_first_contact(1.0)
+    clean, t_clean = _integral_at_first_contact(5.0)
+    assert fooled == pytest.approx(-limit, abs=1e-9), fooled
+    assert abs(clean) < 0.5 and t_clean > t_fooled + 0.5, (clean, t_clean, t_fooled)
