@@ -164,8 +164,13 @@ _JOINT_LIMIT_GAIN = 200.0
 # parabolic profile is best at Kd 100, eps_th 0.02 m (26.9 N at 1.40 s; at eps_th 0.05 m it touches
 # after 3 s); eq. 4.6 with the tool's Lambda(X) ends no tuning episode early for k_o 1e-3-1e-2 and
 # tracks best at 5e-3 (0.512 mm, 43 mm clearance).
+# The whole obstacle law as printed (eq. 4.5's PSPs with eq. 4.6's Lambda(X) as the tool's), on the
+# thesis-PSP grid (k_o 2e-3-5 x influence 0.15-0.6 m, 10 episodes; the same rule): every k_o collides at
+# 0.15 m and up to 0.2 at 0.3-0.6 m; k_o 1 at 0.6 m tracks best (0.487 mm, 59.8 mm clearance), ahead of
+# k_o 1 at 0.45 m (0.490 mm) and of the PSP-inertia variant's k_o 5 at 0.3 m (0.502 mm with the tool's).
 _PARABOLIC_THRESHOLD = 0.02
 _TOOL_INERTIA_GAIN = 5e-3
+_LITERAL_PSP_GAIN, _LITERAL_PSP_INFLUENCE = 1.0, 0.6
 _TWO_SIDED_GAIN = 5.0
 _THESIS_PSP_GAIN, _THESIS_PSP_INFLUENCE = 5.0, 0.3
 _PRINTED_FORCE = {"force_law": "printed", "force_kp": 0.25, "force_ki": 30.0}
@@ -217,6 +222,20 @@ _VARIANTS = (
         {"obstacle_avoidance": True, "obstacle_inertia": "tool", "obstacle_gain": _TOOL_INERTIA_GAIN},
         "eq. 4.5-4.7 with eq. 4.6's Lambda(X) read as the tool's (eq. 3.31) for every PSP",
         "Fig. 5.16 (eq. 4.6's Lambda(X) as the tool's)",
+        {"kp": _FREE_KP},
+    ),
+    BaselineVariant(
+        "obstacle-on-thesis-literal",
+        "JS10/ObstacleCircling-v0",
+        {
+            "obstacle_avoidance": True,
+            "obstacle_points": "thesis",
+            "obstacle_inertia": "tool",
+            "obstacle_gain": _LITERAL_PSP_GAIN,
+            "obstacle_influence": _LITERAL_PSP_INFLUENCE,
+        },  # fmt: skip
+        "eq. 4.5-4.7 as printed: the thesis's PSPs, with eq. 4.6's Lambda(X) as the tool's",
+        "Fig. 5.15-5.16 (eq. 4.5-4.6 as printed)",
         {"kp": _FREE_KP},
     ),
     BaselineVariant(

@@ -10,7 +10,8 @@ Run: python benchmarks/tune_baselines.py [--episodes 3] [--only freemotion singu
 ``printed`` sweeps the gains of the variants that run a law as the thesis prints it (the
 ``*-printed``, ``*-quadratic``, ``*-two-sided`` and ``*-thesis-psps`` variants), by the same rule
 as the variant they sit next to. ``readings`` sweeps those of the second readings of a printed
-symbol (``polishing-eq4.19-parabolic``, ``obstacle-on-tool-inertia``), by the same rules.
+symbol (``polishing-eq4.19-parabolic``, ``obstacle-on-tool-inertia``, ``obstacle-on-thesis-literal``),
+by the same rules.
 """
 
 from __future__ import annotations
@@ -99,8 +100,9 @@ def main() -> None:
 
 
 def second_readings(n: int) -> None:
-    """The sweeps of the second readings: eq. 4.19's parabolic profile (by the quadratic one's rule)
-    and eq. 4.6 with the tool's Lambda(X) (by obstacle-on's rule for k_o)."""
+    """The sweeps of the second readings: eq. 4.19's parabolic profile (by the quadratic one's rule),
+    eq. 4.6 with the tool's Lambda(X) on the segment PSPs (by obstacle-on's rule for k_o) and on the
+    thesis's PSPs (by obstacle-on-thesis-psps' rule and grid)."""
     names = ("impact_peak_N", "time_to_contact_s", "force_rmse_N", "path_rmse_mm", "contact_lost_fraction", "terminated")
     print(f"Polishing, eq. 4.19 parabolic, Kd and eps_th (kp = 2500, {max(n, 5)} episodes): rule = lowest impact peak with time to contact <= 3 s")
     for threshold in (0.02, 0.05, 0.1, 0.2):
@@ -113,6 +115,12 @@ def second_readings(n: int) -> None:
     for gain in (1e-3, 2e-3, 5e-3, 1e-2):
         kwargs = {"obstacle_inertia": "tool", "obstacle_gain": gain}
         show(f"obstacle_gain={gain:g}", score("JS10/ObstacleCircling-v0", kwargs, {"kp": 2500.0}, max(n, 10)), names)
+    print(f"ObstacleCircling, eq. 4.5-4.6 as printed (the thesis's PSPs, the tool's Lambda(X)), kp = 2500, {max(n, 10)} episodes:")
+    print("  rule = no collision and no early end, then lowest RMSE")
+    for influence in (0.15, 0.3, 0.45, 0.6):
+        for gain in (2e-3, 1e-2, 5e-2, 2e-1, 1.0, 5.0):
+            kwargs = {"obstacle_points": "thesis", "obstacle_inertia": "tool", "obstacle_gain": gain, "obstacle_influence": influence}
+            show(f"obstacle_gain={gain:g} influence={influence:g} m", score("JS10/ObstacleCircling-v0", kwargs, {"kp": 2500.0}, max(n, 10)), names)
 
 
 def printed_laws(n: int) -> None:

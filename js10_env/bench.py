@@ -285,7 +285,7 @@ BEAT_CRITERIA: dict[str, tuple[str, tuple[tuple[str, str], ...]]] = {
     "JS10/FreeMotion-v0": ("baseline:freemotion-3dof", (("position_rmse_mm", "lower"),)),
     "JS10/SingularApproach-v0": ("baseline:singular-escape", (("settled", "at_least"), ("settling_time_s", "lower"), ("peak_torque_Nm", "lower"))),
     "JS10/ObstacleCircling-v0": (
-        "baseline:obstacle-on-thesis-psps",
+        "baseline:obstacle-on-thesis-literal",
         (("position_rmse_mm", "lower"), ("collision_count", "zero"), ("min_clearance_mm", "at_least")),
     ),
     "JS10/Polishing-v0": (

@@ -378,8 +378,8 @@ def test_every_subcommand_has_help(command: str, capsys: pytest.CaptureFixture[s
 
 
 def test_verdict_adds_information_rows_for_beyond_thesis_variants() -> None:
-    """ObstacleCircling: the verdict is against the best thesis variant (the thesis's PSPs); the
-    beyond-thesis scripted variant gets its own row, marked as information."""
+    """ObstacleCircling: the verdict is against the best thesis variant (the obstacle law as
+    printed); the beyond-thesis scripted variant gets its own row, marked as information."""
     from js10_env.bench import verdict_markdown
     from js10_env.evaluation import EvalResult, aggregate
 
@@ -387,13 +387,13 @@ def test_verdict_adds_information_rows_for_beyond_thesis_variants() -> None:
         per = {"position_rmse_mm": rmse, "collision_count": collisions, "min_clearance_mm": clearance}
         return EvalResult("JS10/ObstacleCircling-v0", name, len(rmse), 1_000_000, {}, {k: aggregate(v) for k, v in per.items()}, per, 1.0, 1.0)
 
-    thesis = rec("baseline:obstacle-on-thesis-psps", [0.5, 0.6, 0.7], [0, 0, 1], [30, 31, 29])
+    thesis = rec("baseline:obstacle-on-thesis-literal", [0.5, 0.6, 0.7], [0, 0, 1], [30, 31, 29])
     beyond = rec("baseline:obstacle-on-joint-limits", [0.2, 0.21, 0.22], [0, 0, 0], [50, 51, 49])
     learned = rec("agents/policies/ObstacleCircling/ppo_seed0.zip", [0.3, 0.31, 0.29], [0, 0, 0], [40, 41, 39])
     text = verdict_markdown([thesis, beyond, learned])
     rows = [line for line in text.splitlines() if line.startswith("| JS10/ObstacleCircling-v0")]
     assert len(rows) == 2
-    assert "`baseline:obstacle-on-thesis-psps` |" in rows[0] and "**beats it**" in rows[0]
+    assert "`baseline:obstacle-on-thesis-literal` |" in rows[0] and "**beats it**" in rows[0]
     assert "obstacle-on-joint-limits" in rows[1] and "(information) not better" in rows[1]
 
 

@@ -307,10 +307,11 @@ FEASIBILITY_SEEDS = range(1_000_000, 1_000_050)
 """The evaluation seeds' first 50 (js10_env.evaluation.DEFAULT_SEED)."""
 
 
-@pytest.mark.parametrize("name", ["obstacle-on-thesis-psps", "obstacle-on-joint-limits"])
+@pytest.mark.parametrize("name", ["obstacle-on-thesis-literal", "obstacle-on-thesis-psps", "obstacle-on-joint-limits"])
 def test_the_best_scripted_variant_finishes_every_one_of_50_randomized_v1_episodes(name: str) -> None:
-    """The best thesis variant (the thesis's PSPs) and the best beyond the thesis (the joint-limit
-    potential) finish each of 50 randomized v1 episodes within 5 mm of the circle."""
+    """The best thesis variant (the obstacle law as printed), the thesis's PSPs with their own
+    inertia and the best beyond the thesis (the joint-limit potential) finish each of 50 randomized
+    v1 episodes within 5 mm of the circle."""
     variant = get_variant(name)
     env = _env(**variant.env_kwargs)
     action = variant.make_policy(env).action
