@@ -320,8 +320,16 @@ _SERVO_VARIANTS = (
     ServoVariant(
         "obstacle-servo",
         "JS10/ObstacleCircling-v1",
-        {"obstacle_gain": 4.0e-2, "joint_limit_gain": 400.0, "residual_base": {"kp": _FREE_KP}, **_OFFSET_SERVO},
-        "beyond the thesis: eq. 4.5-4.7 (k_o 4e-2), the joint-limit potential, the set-point servo (30 1/s): the -v1 settings at a zero residual",
+        {
+            "obstacle_points": "thesis",
+            "obstacle_inertia": "tool",
+            "obstacle_gain": 4.0,
+            "obstacle_influence": 0.6,
+            "joint_limit_gain": 400.0,
+            "residual_base": {"kp": _FREE_KP},
+            **_OFFSET_SERVO,
+        },  # fmt: skip
+        "beyond the thesis: eq. 4.5-4.7 as printed (k_o 4, 0.6 m), the joint-limit potential, the set-point servo (30 1/s): the -v1 settings, zero residual",
         "— (not in the thesis)",
     ),
     ServoVariant(

@@ -152,8 +152,17 @@ JS10/ObstacleCircling-v1:
   # commit 0e8cb80, --hyperparams learning_rate=lin_1.0e-4; each .json names the file and its SHA-256). On the
   # validation seeds 2_000_000.. (30 randomized episodes) they track at 0.084 / 0.091 / 0.086 mm against
   # 0.097 / 0.098 / 0.097 before, at the same clearance (85.6-86.0 mm); the servo alone 0.115 mm.
+  # Since 2026-12-20 (the best thesis variant is the obstacle law as printed, obstacle-on-thesis-literal: 96.0 mm
+  # clearance on the bench's nominal and randomized plants, where these policies kept 89 mm): the base potential is
+  # that law, the thesis's PSPs with eq. 4.6's Lambda(X) as the tool's, at k_o 4 (the variant's 1; its zero residual
+  # keeps 98 mm at 0.13-0.15 mm RMSE on the bench seeds, 97 mm at k_o 2) and influence 0.6 m; the shipped seeds were
+  # fine-tuned 150k steps from the previous ones on it (--init-from, learning_rate lin_1.0e-4). The log k_o action
+  # now spans 1.3..12.6 and the log f(X_o) one 0.3..1.2 m.
   env_kwargs:
-    obstacle_gain: 4.0e-2
+    obstacle_points: thesis
+    obstacle_inertia: tool
+    obstacle_gain: 4.0
+    obstacle_influence: 0.6
     joint_limit_gain: 400.0
     residual_base: {kp: 2500.0}
     residual_scale: [0.5, 0.5, 0.5, 0, 0, 0, 0.25, 0.5, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0]
