@@ -1,5 +1,5 @@
 """What a policy does with the redundancy on ObstacleCircling-v1: one episode of each given policy
-(default: the scripted ``obstacle-on-thesis-psps`` (the best thesis variant) and ``obstacle-on-joint-limits``, and every
+(default: the scripted ``obstacle-on-thesis-literal`` (the best thesis variant) and ``obstacle-on-joint-limits``, and every
 shipped ObstacleCircling-v1 policy)
 on the same seed, with the clearance to the sphere, the tool's tracking error and the null-space
 commands the policy held at each policy step (k_o and f(X_o) of eq. 4.7, the joint-limit gain,
@@ -58,7 +58,7 @@ def main() -> None:
     args = parser.parse_args()
     from js10_env.shipped import list_policies
 
-    specs = args.policy or ["baseline:obstacle-on-thesis-psps", "baseline:obstacle-on-joint-limits", *list_policies(ENV_ID)]
+    specs = args.policy or ["baseline:obstacle-on-thesis-literal", "baseline:obstacle-on-joint-limits", *list_policies(ENV_ID)]
     runs = {spec: episode(spec, args.seed) for spec in specs}
     import matplotlib
 
@@ -84,6 +84,12 @@ def main() -> None:
     fig.savefig(args.out, dpi=110)
     for spec, run in runs.items():
         print(f"{spec:45s} min clearance {run['clearance_mm'].min():6.1f} mm, tracking RMSE {math.sqrt(float(np.mean(run['error_mm'] ** 2))):.3f} mm")
+        gain, on = run["posture_gain"], run["posture_gain"] > 0.0
+        print(
+            f"{'':45s} k_o {run['obstacle_gain'].min():.3g}..{run['obstacle_gain'].max():.3g}, "
+            f"f(X_o) {run['obstacle_influence'].min():.3g}..{run['obstacle_influence'].max():.3g} m, posture gain on "
+            f"{100 * on.mean():.0f} % of the steps (at most {gain.max():.3g} 1/s²), posture offsets under {run['max_posture_offset'].max():.2f} rad"
+        )
     print(f"wrote {args.out}")
 
 
