@@ -31,7 +31,7 @@ import numpy as np
 
 import js10_env  # noqa: F401 - registers the ids
 from js10_env.arm import PlantEffects
-from js10_env.evaluation import resolve_policy
+from js10_env.evaluation import episode_steps, resolve_policy
 from js10_env.tasks import Circle
 
 ENV_ID = "JS10/FreeMotion-v0"
@@ -71,26 +71,19 @@ def episode(variant: str, effects: PlantEffects, setting: tuple[Circle, np.ndarr
     u: Any = env.unwrapped
     if setting is not None:  # position-only IK from the 6-axis pose returns that pose
         u.task.nominal, u.task.q_seed = setting[0], setting[1].copy()
-    obs, _ = env.reset(seed=0)
-    start, state, info = np.array([True]), None, {}
     weight = np.array([0.0, 0.0, -9.81 * effects.payload_error])  # the payload's weight at the pad (N)
     squares = np.zeros(4)  # tau, |J A^-1 tau|, |J A^-1|, |J A^-1 J^T m g|
-    while True:
-        action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.array([False])
-        obs, _, terminated, truncated, info = env.step(action)
+    for _ in episode_steps(env, agent, 0):
         d, s = u.physics.plant.data, u.physics.state
         tau = d.qfrc_passive + d.qfrc_constraint  # damping, and the friction loss as a constraint force
         mobility = s.jacobian[:3] @ np.linalg.inv(s.mass_matrix)  # tool acceleration per joint torque
         parts = (tau, mobility @ tau, mobility.reshape(-1), mobility @ s.jacobian[:3].T @ weight)
         squares += [float(p @ p) for p in parts]
-        if terminated or truncated:
-            break
     env.close()
     rms = np.sqrt(squares / u.steps)
     return {
-        "rmse": float(info["episode_metrics"]["position_rmse_mm"]), "tau": rms[0], "disturbance": rms[1], "mobility": rms[2],
-        "payload": rms[3], "ended": info.get("termination", "") or "completed", "steps": u.steps,
+        "rmse": float(u.task.metrics(u)["position_rmse_mm"]), "tau": rms[0], "disturbance": rms[1], "mobility": rms[2],
+        "payload": rms[3], "ended": u.terminated_reason or "completed", "steps": u.steps,
     }  # fmt: skip
 
 

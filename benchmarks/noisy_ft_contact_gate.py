@@ -25,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 import js10_env  # noqa: F401 - registers the ids
-from js10_env.evaluation import DEFAULT_SEED, evaluate, resolve_policy, split_rows
+from js10_env.evaluation import DEFAULT_SEED, episode_steps, evaluate, resolve_policy, split_rows
 
 ENV_ID = "JS10/Polishing-v1"
 POLICIES = ("baseline:polishing-eq4.19", "shipped:Polishing-v1/ppo_seed0")
@@ -39,21 +39,15 @@ def integral_at_contact(policy: str, env_kwargs: dict[str, Any], episodes: int) 
     resolved = resolve_policy(policy, ENV_ID)
     env = gym.make(ENV_ID, **{**resolved.env_kwargs, **env_kwargs})
     agent = resolved.factory(env)
+    u: Any = env.unwrapped
     values = []
     for i in range(episodes):
-        obs, _ = env.reset(seed=DEFAULT_SEED + i)
-        start, state = np.array([True]), None
-        while True:
-            action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.array([False])
-            obs, _, terminated, truncated, _ = env.step(action)
-            u = env.unwrapped
+        value = float("nan")  # no contact in the episode
+        for _ in episode_steps(env, agent, DEFAULT_SEED + i):
             if u.step_force_peak > 0.0:
-                values.append(float(u.physics.controller.force_integral[2]))
+                value = float(u.physics.controller.force_integral[2])
                 break
-            if terminated or truncated:
-                values.append(float("nan"))
-                break
+        values.append(value)
     env.close()
     return float(np.nanmean(values))
 

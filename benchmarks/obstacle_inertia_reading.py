@@ -28,7 +28,7 @@ import numpy as np
 
 import js10_env  # noqa: F401 - registers the ids
 from js10_env.control.osc import task_inertia
-from js10_env.evaluation import DEFAULT_SEED, evaluate, resolve_policy
+from js10_env.evaluation import DEFAULT_SEED, episode_steps, evaluate, resolve_policy
 
 VARIANTS = ("obstacle-on", "obstacle-on-thesis-psps")
 ENV_ID = "JS10/ObstacleCircling-v0"
@@ -43,16 +43,9 @@ def potential_torque_rms(variant: str, env_kwargs: dict[str, Any], episodes: int
     u: Any = env.unwrapped
     total, steps = 0.0, 0
     for i in range(episodes):
-        obs, _ = env.reset(seed=DEFAULT_SEED + i)
-        start, state = np.array([True]), None
-        while True:
-            action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.array([False])
-            obs, _, terminated, truncated, _ = env.step(action)
+        for _ in episode_steps(env, agent, DEFAULT_SEED + i):
             torque = u.obstacle_potential.torque(u.physics.state)
             total, steps = total + float(torque @ torque), steps + 1
-            if terminated or truncated:
-                break
     env.close()
     return (total / steps) ** 0.5
 
@@ -78,21 +71,15 @@ def inertia_trace(inertia: str, episodes: int) -> str:
     ratios: list[float] = []
     excursions, ends = [], {}
     for i in range(episodes):
-        obs, _ = env.reset(seed=DEFAULT_SEED + i)
-        start, state, largest = np.array([True]), None, np.zeros(6)
-        while True:
-            action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.array([False])
-            obs, _, terminated, truncated, info = env.step(action)
+        largest = np.zeros(6)
+        for _ in episode_steps(env, agent, DEFAULT_SEED + i):
             s, potential = u.physics.state, u.obstacle_potential
             tool = np.linalg.norm(task_inertia(s.jacobian[:3], s.mass_matrix_inv, "robust", 1e-3)[0], 2)
             for jac in potential.points(s, within=potential.influence)[1]:
                 ratios.append(float(np.linalg.norm(task_inertia(jac, s.mass_matrix_inv, "robust", 1e-3)[0], 2)) / tool)
             largest = np.maximum(largest, np.abs(s.q - u.q_start))
-            if terminated or truncated:
-                break
-        if terminated:
-            ends[info["termination"]] = ends.get(info["termination"], 0) + 1
+        if u.terminated_reason:  # the episode ended early
+            ends[u.terminated_reason] = ends.get(u.terminated_reason, 0) + 1
         excursions.append(largest)
     env.close()
     r = np.array(ratios)

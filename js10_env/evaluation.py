@@ -35,7 +35,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -397,26 +397,37 @@ ProgressFn = Callable[[int, int, dict[str, float]], None]
 """progress(episode_index, episodes, that episode's metrics plus success/return/steps)."""
 
 
-def run_episode(
-    env: Any, policy: Policy, seed: int, deterministic: bool = True, record_trace: bool = False, plants: list[dict[str, Any]] | None = None
-) -> tuple[dict[str, float], bool, float, int, dict[str, np.ndarray] | None]:
-    """One episode from ``env.reset(seed=seed)``: (episode metrics, success, return, steps, and
-    a copy of ``env.unwrapped.trace`` if ``record_trace``, else None); the episode's plant
+def episode_steps(
+    env: Any, policy: Policy, seed: int, deterministic: bool = True, plants: list[dict[str, Any]] | None = None
+) -> Iterator[tuple[Any, float, bool, bool, dict[str, Any]]]:
+    """The steps of one episode from ``env.reset(seed=seed)`` under ``policy``: (obs, reward,
+    terminated, truncated, info) after each, the last one ending the episode; the episode's plant
     (``info["plant"]`` at reset) is appended to ``plants`` if given."""
     obs, reset_info = env.reset(seed=seed)
     if plants is not None and "plant" in reset_info:
         plants.append(reset_info["plant"])
     state = None
     start = np.array([True])
-    ret, steps = 0.0, 0
     while True:
         action, state = policy.predict(obs, state=state, episode_start=start, deterministic=deterministic)
         start = np.array([False])
         obs, reward, terminated, truncated, info = env.step(action)
-        ret += float(reward)
-        steps += 1
+        yield obs, reward, terminated, truncated, info
         if terminated or truncated:
-            break
+            return
+
+
+def run_episode(
+    env: Any, policy: Policy, seed: int, deterministic: bool = True, record_trace: bool = False, plants: list[dict[str, Any]] | None = None
+) -> tuple[dict[str, float], bool, float, int, dict[str, np.ndarray] | None]:
+    """One episode from ``env.reset(seed=seed)`` (:func:`episode_steps`): (episode metrics,
+    success, return, steps, and a copy of ``env.unwrapped.trace`` if ``record_trace``, else
+    None); the episode's plant is appended to ``plants`` if given."""
+    ret, steps = 0.0, 0
+    for step in episode_steps(env, policy, seed, deterministic, plants):
+        ret += float(step[1])
+        steps += 1
+    _, _, terminated, _, info = step  # the episode's last step
     u = env.unwrapped
     metrics = info.get("episode_metrics")
     if metrics is None:  # a time limit shorter than the task's: take the task's metrics now

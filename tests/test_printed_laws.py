@@ -5,6 +5,7 @@ differences, MuJoCo as the plant of a closed loop, Pinocchio's frames.
 """
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -250,6 +251,40 @@ def test_printed_laws_give_the_same_episode_on_both_physics_paths() -> None:
 # --------------------------------------------------------------------------- eq. 4.5
 
 
+def _thesis_psp_scene(model: AnalyticModel, rng: np.random.Generator) -> tuple[Any, SphereObstacle, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """A regular pose near Q_REGULAR, a sphere (r 0.08 m) above link 4, and each thesis PSP's
+    (position, translational Jacobian) from Pinocchio's frames."""
+    q = Q_REGULAR + rng.uniform(-0.3, 0.3, 6)
+    st = model.update(q, np.zeros(6))
+    pm, pd = model.model, model.data
+    pin.computeJointJacobians(pm, pd, q)
+    pin.updateFramePlacements(pm, pd)
+    frames = {f: pm.getFrameId(f) for f in THESIS_PSP_FRAMES}
+    jacobians = {f: (pd.oMf[i].translation.copy(), pin.getFrameJacobian(pm, pd, i, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]) for f, i in frames.items()}
+    center = jacobians["link4"][0] + rng.uniform(-0.1, 0.1, 3) + np.array([0.0, 0.0, 0.2])
+    return st, SphereObstacle(tuple(center), 0.08), jacobians
+
+
+def _closed_form_gamma_o(
+    st: Any, obstacle: SphereObstacle, jacobians: dict[str, tuple[np.ndarray, np.ndarray]], gain: float, influence: float,
+    tool_jacobian: np.ndarray | None,
+) -> tuple[np.ndarray, float]:  # fmt: skip
+    """(Gamma_o of eq. 4.6 with -grad U_o of eq. 4.7 written out, the smallest PSP clearance): with
+    each PSP's own Lambda_i = (J_i A^-1 J_i^T)^-1, or with the tool's for all (``tool_jacobian``)."""
+    center = np.array(obstacle.center)
+    expected, clearance = np.zeros(6), math.inf
+    for p, jac in jacobians.values():
+        offset = p - center
+        f = np.linalg.norm(offset) - obstacle.radius
+        clearance = min(clearance, f)
+        if f < influence:
+            inertia_jac = jac if tool_jacobian is None else tool_jacobian
+            lam = np.linalg.inv(inertia_jac @ st.mass_matrix_inv @ inertia_jac.T)
+            force = gain * (1.0 / f - 1.0 / influence) / f**2 * offset / np.linalg.norm(offset)
+            expected += jac.T @ lam @ force
+    return expected, clearance
+
+
 def test_thesis_psps_are_the_joint_origins_and_the_tool_tip(spec: ArmSpec) -> None:
     """obstacle_points='thesis': the PSPs are the origins of joints 2-5 and the tool tip; the
     clearance and Gamma_o = sum J_i^T Lambda_i F*_psp_i (eq. 4.6) from Pinocchio's frames and the
@@ -259,25 +294,9 @@ def test_thesis_psps_are_the_joint_origins_and_the_tool_tip(spec: ArmSpec) -> No
     rng = np.random.default_rng(8)
     gain, influence = 1e-2, 0.3
     for _ in range(5):
-        q = Q_REGULAR + rng.uniform(-0.3, 0.3, 6)
-        st = model.update(q, np.zeros(6))
-        pm, pd = model.model, model.data
-        pin.computeJointJacobians(pm, pd, q)
-        pin.updateFramePlacements(pm, pd)
-        points = {f: pd.oMf[pm.getFrameId(f)].translation.copy() for f in THESIS_PSP_FRAMES}
-        center = points["link4"] + rng.uniform(-0.1, 0.1, 3) + np.array([0.0, 0.0, 0.2])
-        obstacle = SphereObstacle(tuple(center), 0.08)
+        st, obstacle, jacobians = _thesis_psp_scene(model, rng)
+        expected, clearance = _closed_form_gamma_o(st, obstacle, jacobians, gain, influence, None)
         potential = ObstaclePotential(model, thesis_points(), obstacle, gain, influence)
-        expected, clearance = np.zeros(6), math.inf
-        for frame, p in points.items():
-            offset = p - center
-            f = np.linalg.norm(offset) - 0.08
-            clearance = min(clearance, f)
-            if f < influence:
-                jac = pin.getFrameJacobian(pm, pd, pm.getFrameId(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-                lam = np.linalg.inv(jac @ st.mass_matrix_inv @ jac.T)
-                force = gain * (1.0 / f - 1.0 / influence) / f**2 * offset / np.linalg.norm(offset)
-                expected += jac.T @ lam @ force
         torque = potential.torque(st)
         np.testing.assert_allclose(torque, expected, rtol=1e-7, atol=1e-9)
         points_list, _, _, worst, _ = potential.points(st)
@@ -294,23 +313,8 @@ def test_eq_4_6_tool_inertia_in_closed_form(spec: ArmSpec) -> None:
     gain, influence = 1e-2, 0.3
     differs = 0
     for _ in range(5):
-        q = Q_REGULAR + rng.uniform(-0.3, 0.3, 6)
-        st = model.update(q, np.zeros(6))
-        pm, pd = model.model, model.data
-        pin.computeJointJacobians(pm, pd, q)
-        pin.updateFramePlacements(pm, pd)
-        tool = pin.getFrameJacobian(pm, pd, pm.getFrameId("tool_tip"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        lam_tool = np.linalg.inv(tool @ st.mass_matrix_inv @ tool.T)
-        points = {f: pd.oMf[pm.getFrameId(f)].translation.copy() for f in THESIS_PSP_FRAMES}
-        center = points["link4"] + rng.uniform(-0.1, 0.1, 3) + np.array([0.0, 0.0, 0.2])
-        obstacle = SphereObstacle(tuple(center), 0.08)
-        expected = np.zeros(6)
-        for frame, p in points.items():
-            offset = p - center
-            f = np.linalg.norm(offset) - 0.08
-            if f < influence:
-                jac = pin.getFrameJacobian(pm, pd, pm.getFrameId(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-                expected += jac.T @ lam_tool @ (gain * (1.0 / f - 1.0 / influence) / f**2 * offset / np.linalg.norm(offset))
+        st, obstacle, jacobians = _thesis_psp_scene(model, rng)
+        expected, _ = _closed_form_gamma_o(st, obstacle, jacobians, gain, influence, jacobians["tool_tip"][1])
         tool_potential = ObstaclePotential(model, thesis_points(), obstacle, gain, influence, tool_inertia=True)
         np.testing.assert_allclose(tool_potential.torque(st), expected, rtol=1e-7, atol=1e-9)
         if HAVE_NUMBA:  # the numpy path too
