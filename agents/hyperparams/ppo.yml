@@ -53,8 +53,17 @@ JS10/ObstacleCircling-v0: &ppo-obstacle
   # end; k_o 2e-2 at gain 200 ends 2 in 10 at a joint limit). The thesis's PSPs at k_o 20, tried first,
   # gave 58 mm but 0.67-0.70 mm RMSE after training (the policies' offsets did not win back what the
   # stronger potential costs). Before: k_o 1e-2, gain 200 (51 mm), as obstacle-on-joint-limits.
+  # Since 2026-12-20 (session 14; the best thesis variant is the obstacle law as printed, obstacle-on-thesis-literal,
+  # 61.1 mm on the bench, where the policies on the segment PSPs kept 56.5 mm): the base potential is that law at k_o 4
+  # and 0.6 m, as on -v1 (its zero residual keeps 62.8 mm at 0.48 mm RMSE on the validation seeds 2_000_000..). The
+  # shipped seeds were fine-tuned 150k steps from the previous ones on it (--init-from, --hyperparams
+  # learning_rate=lin_1.0e-4; each .json names the file and its SHA-256): 0.19-0.21 mm at 62.8 mm on those seeds, where
+  # the previous weights on the new base gave 0.34-0.40 mm.
   env_kwargs:
-    obstacle_gain: 2.0e-2
+    obstacle_points: thesis
+    obstacle_inertia: tool
+    obstacle_gain: 4.0
+    obstacle_influence: 0.6
     joint_limit_gain: 400.0
     residual_base: {kp: 2500.0}
     residual_scale: [0.1, 0.1, 0.1, 0, 0, 0, 0.25]
