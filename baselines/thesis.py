@@ -174,6 +174,10 @@ _LITERAL_PSP_GAIN, _LITERAL_PSP_INFLUENCE = 1.0, 0.6
 _TWO_SIDED_GAIN = 5.0
 _THESIS_PSP_GAIN, _THESIS_PSP_INFLUENCE = 5.0, 0.3
 _PRINTED_FORCE = {"force_law": "printed", "force_kp": 0.25, "force_ki": 30.0}
+# The learned ObstacleCircling policies' base (both versions, agents/hyperparams/ppo.yml): the obstacle law
+# as printed at four times the tuned k_o, with the null-space joint-limit potential at 400 (beyond the thesis).
+_POLICY_OBSTACLE_LAW = {"obstacle_points": "thesis", "obstacle_inertia": "tool", "obstacle_gain": 4.0, "obstacle_influence": 0.6}
+_POLICY_JOINT_LIMIT_GAIN = 400.0
 _LITERAL = {"inertia_inverse": "plain", "compensate_null_space_bias": False}
 """The thesis's literal law for SingularApproach: plain inverse, Gamma = J^T F + N^T Gamma_0."""
 
@@ -254,6 +258,15 @@ _VARIANTS = (
         "— (not in the thesis)",
         {"kp": _FREE_KP},
     ),
+    BaselineVariant(
+        "obstacle-literal-joint-limits",
+        "JS10/ObstacleCircling-v0",
+        {"obstacle_avoidance": True, **_POLICY_OBSTACLE_LAW, "joint_limit_gain": _POLICY_JOINT_LIMIT_GAIN},
+        "beyond the thesis: eq. 4.5-4.7 as printed at k_o 4 (four times the tuned variant's) plus the null-space "
+        "joint-limit potential: the -v0 policies' settings at a zero residual",
+        "— (not in the thesis)",
+        {"kp": _FREE_KP},
+    ),
     BaselineVariant("polishing-no-damping", "JS10/Polishing-v0", {}, "no approach damping (case 1)", "Fig. 5.17", {"kp": _POLISH_KP}),
     BaselineVariant(
         "polishing-impact-damping",
@@ -320,15 +333,7 @@ _SERVO_VARIANTS = (
     ServoVariant(
         "obstacle-servo",
         "JS10/ObstacleCircling-v1",
-        {
-            "obstacle_points": "thesis",
-            "obstacle_inertia": "tool",
-            "obstacle_gain": 4.0,
-            "obstacle_influence": 0.6,
-            "joint_limit_gain": 400.0,
-            "residual_base": {"kp": _FREE_KP},
-            **_OFFSET_SERVO,
-        },  # fmt: skip
+        {**_POLICY_OBSTACLE_LAW, "joint_limit_gain": _POLICY_JOINT_LIMIT_GAIN, "residual_base": {"kp": _FREE_KP}, **_OFFSET_SERVO},
         "beyond the thesis: eq. 4.5-4.7 as printed (k_o 4, 0.6 m), the joint-limit potential, the set-point servo (30 1/s): the -v1 settings, zero residual",
         "— (not in the thesis)",
     ),

@@ -35,6 +35,7 @@ import json
 import math
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -509,7 +510,9 @@ def evaluate(
     if record_trace:
         make_kwargs["record_trace"] = True
     t0 = time.perf_counter()
-    env = gym.make(env_id, **copy.deepcopy(make_kwargs))
+    with warnings.catch_warnings():  # gymnasium's note that a v0 id "is out of date" once a v1 exists: scoring v0 is the point
+        warnings.filterwarnings("ignore", message=".*is out of date.*")
+        env = gym.make(env_id, **copy.deepcopy(make_kwargs))
     try:
         per_episode, successes, traces, plants = _run_episodes(env, factory(env), episodes, int(seed), deterministic, record_trace, progress)
     finally:

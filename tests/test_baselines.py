@@ -159,6 +159,34 @@ def test_variant_names_are_unique_and_documented() -> None:
         assert f"`{name}`" in page, f"docs/baselines.md does not document baseline {name}"
 
 
+def test_obstacle_literal_joint_limits_is_the_shipped_v0_policies_with_their_network_off() -> None:
+    """The variant's env kwargs and gains are every shipped ObstacleCircling-v0 policy's settings and
+    residual base, and its episode, played by ThesisPolicy on the plain env, is the one a zero action
+    gives on the policies' residual env, observation for observation (to the bit)."""
+    from js10_env.shipped import shipped_policies
+
+    variant = get_variant("obstacle-literal-joint-limits")
+    shipped = [p for p in shipped_policies().values() if p.env_id == variant.env_id]
+    assert len(shipped) == 3
+    laws = {k: v for k, v in variant.env_kwargs.items() if k != "obstacle_avoidance"}
+    for p in shipped:
+        assert {k: v for k, v in p.env_kwargs.items() if k not in ("residual_base", "residual_scale")} == laws, p.name
+        assert p.env_kwargs["residual_base"] == variant.gains, p.name
+    residual_env = gym.make(variant.env_id, **shipped[0].env_kwargs)
+    assert residual_env.unwrapped.config.obstacle_avoidance  # the policies' default, which the variant sets
+    plain_env = gym.make(variant.env_id, **variant.env_kwargs)
+    policy = variant.make_policy(plain_env)
+    zero = np.zeros(residual_env.action_space.shape, dtype=residual_env.action_space.dtype)
+    obs_residual, _ = residual_env.reset(seed=1_000_003)
+    obs_plain, _ = plain_env.reset(seed=1_000_003)
+    for _ in range(30):
+        np.testing.assert_array_equal(obs_residual, obs_plain)
+        action, _ = policy.predict(obs_plain)
+        obs_residual, *_ = residual_env.step(zero)
+        obs_plain, *_ = plain_env.step(action)
+    np.testing.assert_array_equal(obs_residual, obs_plain)
+
+
 # ---------------------------------------------------------------------------- the servo tier
 _NOT_SEEN_BY_A_ZERO_RESIDUAL = ("observation_extras", "reward_weights", "residual_scale")
 
