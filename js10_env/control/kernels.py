@@ -44,6 +44,11 @@ def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
     return numba.njit(cache=True, nogil=True)(fn) if HAVE_NUMBA else fn
 
 
+def _jit_inline(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """:func:`_jit` for a part of a larger kernel, inlined into its caller by numba (no call per use)."""
+    return numba.njit(cache=True, nogil=True, inline="always")(fn) if HAVE_NUMBA else fn
+
+
 @_jit
 def invert(a: np.ndarray) -> tuple[np.ndarray, bool]:
     """Inverse of a small square matrix by Gauss-Jordan elimination with partial pivoting (as
@@ -285,6 +290,174 @@ def _write_outputs(
     error_out[:] = error
 
 
+@_jit_inline
+def _task_error(position: np.ndarray, rotation: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray, k: int) -> np.ndarray:
+    """The task error (6,): X - X_d, and for k = 6 the rotation error log(R R_d^T) (eq. 4.1-4.2)."""
+    err = np.zeros(6)
+    for i in range(3):
+        err[i] = position[i] - target_position[i]
+    if k == 6:
+        rel = np.empty((3, 3))  # R R_d^T
+        for i in range(3):
+            for j in range(3):
+                rel[i, j] = rotation[i, 0] * target_rotation[j, 0] + rotation[i, 1] * target_rotation[j, 1] + rotation[i, 2] * target_rotation[j, 2]
+        w = log3(rel)
+        for i in range(3):
+            err[3 + i] = w[i]
+    return err
+
+
+@_jit_inline
+def _task_inertia_inverse(jac: np.ndarray, mass_inv: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """J A^-1 (k, n) and Lambda^-1 = J A^-1 J^T (k, k) of the k leading task rows (eq. 3.40)."""
+    n = mass_inv.shape[0]
+    jai = np.empty((k, n))
+    for i in range(k):
+        for j in range(n):
+            acc = 0.0
+            for m in range(n):
+                acc += jac[i, m] * mass_inv[m, j]
+            jai[i, j] = acc
+    lam_inv = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            acc = 0.0
+            for m in range(n):
+                acc += jai[i, m] * jac[j, m]
+            lam_inv[i, j] = acc
+    return jai, lam_inv
+
+
+@_jit_inline
+def _selected_motion_drive(drive: np.ndarray, omega: np.ndarray, omega_bar: np.ndarray, twist: np.ndarray, force_kv: float) -> np.ndarray:
+    """Omega F*_motion - k_vf Omega-bar Xdot (eq. 4.15-4.16), a new array."""
+    k = drive.shape[0]
+    tmp = np.empty(k)
+    for i in range(k):
+        acc = 0.0
+        for j in range(k):
+            acc += omega[i, j] * drive[j]
+        tmp[i] = acc
+    if force_kv != 0.0:
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += omega_bar[i, j] * twist[j]
+            tmp[i] -= force_kv * acc
+    return tmp
+
+
+@_jit_inline
+def _integrate_force_error(
+    f_err: np.ndarray, omega_bar: np.ndarray, wrench_measured: np.ndarray, force_integral: np.ndarray, params: np.ndarray,
+) -> None:  # fmt: skip
+    """Eq. 4.16's integral of F_d - F, in place, while the selected measured force exceeds the
+    contact threshold and no selected error reaches the anti-windup limit, clamped to that limit."""
+    k = f_err.shape[0]
+    sel_sq = 0.0
+    worst = 0.0
+    for i in range(k):
+        a = 0.0
+        b = 0.0
+        for j in range(k):
+            a += omega_bar[i, j] * wrench_measured[j]
+            b += omega_bar[i, j] * f_err[j]
+        sel_sq += a * a
+        worst = max(worst, abs(b))
+    limit = params[3]
+    if math.sqrt(sel_sq) > params[4] and worst < limit:
+        for i in range(k):
+            force_integral[i] = min(max(force_integral[i] + params[2] * params[5] * f_err[i], -limit), limit)
+
+
+@_jit_inline
+def _active_force(
+    lam: np.ndarray, omega_bar: np.ndarray, wrench_desired: np.ndarray, wrench_measured: np.ndarray, f_err: np.ndarray,
+    force_integral: np.ndarray, force_kp: float, printed_force: bool,
+) -> np.ndarray:  # fmt: skip
+    """F_active (k,): Omega-bar (F_d + k_pf (F_d - F) + k_if int (F_d - F)) (eq. 4.16), or as printed
+    Lambda Omega-bar (k_pf (F_d - F) + k_if int) + F_sensor."""
+    k = lam.shape[0]
+    active = np.zeros(k)
+    if printed_force:
+        servo = np.empty(k)
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += omega_bar[i, j] * (force_kp * f_err[j] + force_integral[j])
+            servo[i] = acc
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += lam[i, j] * servo[j]
+            active[i] = acc + wrench_measured[i]
+    else:
+        for i in range(k):
+            acc = 0.0
+            for j in range(k):
+                acc += omega_bar[i, j] * (wrench_desired[j] + force_kp * f_err[j] + force_integral[j])
+            active[i] = acc
+    return active
+
+
+@_jit_inline
+def _null_space_terms(
+    q: np.ndarray, qd: np.ndarray, mass: np.ndarray, jai: np.ndarray, bias: np.ndarray, null_torque: np.ndarray, use_null: bool,
+    comp_null: bool, two_sided: bool, params: np.ndarray, drive: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Gamma_0 = -A (grad V_0 + k_vq qdot) + the null-space torque (eq. 4.3-4.4, 4.6), applied as
+    N^T Gamma_0 = Gamma_0 - J^T Lambda J A^-1 Gamma_0 (eq. 3.41) through the task force: ``drive``
+    (F*) is updated in place. Returns (Gamma_0, the joint torque added to J^T F)."""
+    n = qd.shape[0]
+    k = drive.shape[0]
+    gamma0 = np.zeros(n)
+    tail = np.empty(n)
+    grad = singularity_escape_gradient(q, params[6], params[7], two_sided)
+    dissipation = params[8]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += mass[i, j] * (grad[j] + dissipation * qd[j])
+        gamma0[i] = -acc + (null_torque[i] if use_null else 0.0)
+    for i in range(k):
+        acc = 0.0
+        for j in range(n):
+            acc += jai[i, j] * gamma0[j]
+        drive[i] -= acc
+    if comp_null:
+        for i in range(n):
+            tail[i] = gamma0[i] + bias[i]
+    else:
+        for i in range(k):
+            acc = 0.0
+            for j in range(n):
+                acc += jai[i, j] * bias[j]
+            drive[i] += acc
+        for i in range(n):
+            tail[i] = gamma0[i]
+    return gamma0, tail
+
+
+@_jit_inline
+def _joint_torque(lam: np.ndarray, drive: np.ndarray, active: np.ndarray, jac: np.ndarray, tail: np.ndarray) -> np.ndarray:
+    """Gamma = J^T (Lambda F* + F_active) + tail, with F = Lambda F* + mu + p (eq. 3.44)."""
+    k = lam.shape[0]
+    n = tail.shape[0]
+    task_force = np.empty(k)
+    for i in range(k):
+        acc = 0.0
+        for j in range(k):
+            acc += lam[i, j] * drive[j]
+        task_force[i] = acc + active[i]
+    torque = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(k):
+            acc += jac[j, i] * task_force[j]
+        torque[i] = acc + tail[i]
+    return torque
+
+
 @_jit
 def osc_torque(
     jac: np.ndarray,
@@ -335,35 +508,11 @@ def osc_torque(
     use_force, use_extra, use_null = flags[0] != 0, flags[1] != 0, flags[2] != 0
     comp_cor, comp_null, plain = flags[3] != 0, flags[4] != 0, flags[5] != 0
     printed_force, two_sided = flags[6] != 0, flags[7] != 0
-    err = np.zeros(6)
-    for i in range(3):
-        err[i] = position[i] - target_position[i]
-    if k == 6:
-        rel = np.empty((3, 3))  # R R_d^T
-        for i in range(3):
-            for j in range(3):
-                rel[i, j] = rotation[i, 0] * target_rotation[j, 0] + rotation[i, 1] * target_rotation[j, 1] + rotation[i, 2] * target_rotation[j, 2]
-        w = log3(rel)
-        for i in range(3):
-            err[3 + i] = w[i]
+    err = _task_error(position, rotation, target_position, target_rotation, k)
     drive = np.empty(k)  # F*_motion (eq. 4.1)
     for i in range(k):
         drive[i] = target_acceleration[i] - kv[i] * (twist[i] - target_velocity[i]) - kp[i] * err[i]
-    # J A^-1 and Lambda^-1 = J A^-1 J^T (eq. 3.40)
-    jai = np.empty((k, n))
-    for i in range(k):
-        for j in range(n):
-            acc = 0.0
-            for m in range(n):
-                acc += jac[i, m] * mass_inv[m, j]
-            jai[i, j] = acc
-    lam_inv = np.empty((k, k))
-    for i in range(k):
-        for j in range(k):
-            acc = 0.0
-            for m in range(n):
-                acc += jai[i, m] * jac[j, m]
-            lam_inv[i, j] = acc
+    jai, lam_inv = _task_inertia_inverse(jac, mass_inv, k)
     if plain:
         lam, ok = invert(lam_inv)
         trace = 0.0
@@ -376,58 +525,12 @@ def osc_torque(
         lam = task_inverse(lam_inv, params[9])[0]
     active = np.zeros(k)
     if use_force:
-        # Omega F*_motion - k_vf Omega-bar Xdot (eq. 4.15-4.16)
-        tmp = np.empty(k)
-        for i in range(k):
-            acc = 0.0
-            for j in range(k):
-                acc += omega[i, j] * drive[j]
-            tmp[i] = acc
-        force_kv = params[0]
-        if force_kv != 0.0:
-            for i in range(k):
-                acc = 0.0
-                for j in range(k):
-                    acc += omega_bar[i, j] * twist[j]
-                tmp[i] -= force_kv * acc
-        drive = tmp
-        # F_active = Omega-bar (F_d + k_pf (F_d - F) + k_if int (F_d - F)) (eq. 4.16)
+        drive = _selected_motion_drive(drive, omega, omega_bar, twist, params[0])
         f_err = np.empty(k)
         for i in range(k):
             f_err[i] = wrench_desired[i] - wrench_measured[i]
-        sel_sq = 0.0
-        worst = 0.0
-        for i in range(k):
-            a = 0.0
-            b = 0.0
-            for j in range(k):
-                a += omega_bar[i, j] * wrench_measured[j]
-                b += omega_bar[i, j] * f_err[j]
-            sel_sq += a * a
-            worst = max(worst, abs(b))
-        limit = params[3]
-        if math.sqrt(sel_sq) > params[4] and worst < limit:
-            for i in range(k):
-                force_integral[i] = min(max(force_integral[i] + params[2] * params[5] * f_err[i], -limit), limit)
-        if printed_force:
-            # F_active = Lambda Omega-bar F*_force + F_sensor, F*_force = k_pf (F_d - F) + k_if int (eq. 4.16 as printed)
-            servo = np.empty(k)
-            for i in range(k):
-                acc = 0.0
-                for j in range(k):
-                    acc += omega_bar[i, j] * (params[1] * f_err[j] + force_integral[j])
-                servo[i] = acc
-            for i in range(k):
-                acc = 0.0
-                for j in range(k):
-                    acc += lam[i, j] * servo[j]
-                active[i] = acc + wrench_measured[i]
-        else:
-            for i in range(k):
-                acc = 0.0
-                for j in range(k):
-                    acc += omega_bar[i, j] * (wrench_desired[j] + params[1] * f_err[j] + force_integral[j])
-                active[i] = acc
+        _integrate_force_error(f_err, omega_bar, wrench_measured, force_integral, params)
+        active = _active_force(lam, omega_bar, wrench_desired, wrench_measured, f_err, force_integral, params[1], printed_force)
     if use_extra:
         for i in range(k):
             drive[i] += extra_f_star[i]
@@ -438,49 +541,12 @@ def osc_torque(
     if comp_cor:
         for i in range(k):
             drive[i] -= jdot_qdot[i]
-    gamma0 = np.zeros(n)
-    tail = np.empty(n)
     if k < n or use_null:
-        # Gamma_0 = -A (grad V_0 + k_vq qdot) (eq. 4.3-4.4), plus e.g. obstacle torques (eq. 4.6)
-        grad = singularity_escape_gradient(q, params[6], params[7], two_sided)
-        dissipation = params[8]
-        for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += mass[i, j] * (grad[j] + dissipation * qd[j])
-            gamma0[i] = -acc + (null_torque[i] if use_null else 0.0)
-        # N^T Gamma_0 = Gamma_0 - J^T Lambda J A^-1 Gamma_0 (eq. 3.41), through the task force
-        for i in range(k):
-            acc = 0.0
-            for j in range(n):
-                acc += jai[i, j] * gamma0[j]
-            drive[i] -= acc
-        if comp_null:
-            for i in range(n):
-                tail[i] = gamma0[i] + bias[i]
-        else:
-            for i in range(k):
-                acc = 0.0
-                for j in range(n):
-                    acc += jai[i, j] * bias[j]
-                drive[i] += acc
-            for i in range(n):
-                tail[i] = gamma0[i]
+        gamma0, tail = _null_space_terms(q, qd, mass, jai, bias, null_torque, use_null, comp_null, two_sided, params, drive)
     else:
-        for i in range(n):
-            tail[i] = bias[i]
-    task_force = np.empty(k)  # F = Lambda F* + mu + p (eq. 3.44)
-    for i in range(k):
-        acc = 0.0
-        for j in range(k):
-            acc += lam[i, j] * drive[j]
-        task_force[i] = acc + active[i]
-    torque = np.empty(n)
-    for i in range(n):
-        acc = 0.0
-        for j in range(k):
-            acc += jac[j, i] * task_force[j]
-        torque[i] = acc + tail[i]
+        gamma0 = np.zeros(n)
+        tail = bias.copy()
+    torque = _joint_torque(lam, drive, active, jac, tail)
     _write_outputs(torque, f_star, gamma0, lam, err, torque_out, f_star_out, gamma0_out, lam_out, error_out)
     return 0
 
