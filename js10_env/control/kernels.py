@@ -668,6 +668,88 @@ def translational_inertia(jv: np.ndarray, mass_inv: np.ndarray, floor: float) ->
     return task_inverse(lam_inv, floor)[0]
 
 
+@_jit_inline
+def _chain_frames(q: np.ndarray, joint_placements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The joint frames of a serial chain of z-axis revolute joints: rotation (n, 3, 3) and origin
+    (n, 3) of oMi = oMi-1 jointPlacement_i Rz(q_i)."""
+    n = q.shape[0]
+    rot = np.empty((n, 3, 3))
+    origin = np.empty((n, 3))
+    prev_r = np.eye(3)
+    prev_p = np.zeros(3)
+    for i in range(n):
+        jp = joint_placements[i]
+        # frame of joint i before its rotation: prev * jointPlacement
+        r0 = np.empty((3, 3))
+        for a in range(3):
+            origin[i, a] = prev_p[a] + prev_r[a, 0] * jp[0, 3] + prev_r[a, 1] * jp[1, 3] + prev_r[a, 2] * jp[2, 3]
+            for b in range(3):
+                r0[a, b] = prev_r[a, 0] * jp[0, b] + prev_r[a, 1] * jp[1, b] + prev_r[a, 2] * jp[2, b]
+        c, s = math.cos(q[i]), math.sin(q[i])
+        for a in range(3):  # times Rz(q_i)
+            rot[i, a, 0] = r0[a, 0] * c + r0[a, 1] * s
+            rot[i, a, 1] = -r0[a, 0] * s + r0[a, 1] * c
+            rot[i, a, 2] = r0[a, 2]
+        prev_r = rot[i]
+        prev_p = origin[i]
+    return rot, origin
+
+
+@_jit_inline
+def _segment_closest_point(
+    rot: np.ndarray, origin: np.ndarray, j: int, placement: np.ndarray, start: np.ndarray, end: np.ndarray, center: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """The point (world, (3,)) of the segment ``start``-``end`` (in the frame ``placement`` of
+    joint ``j``'s body) closest to ``center``: a segment's PSP (eq. 4.5)."""
+    rf = np.empty((3, 3))
+    of = np.empty(3)
+    for a in range(3):
+        of[a] = origin[j, a] + rot[j, a, 0] * placement[0, 3] + rot[j, a, 1] * placement[1, 3] + rot[j, a, 2] * placement[2, 3]
+        for b in range(3):
+            rf[a, b] = rot[j, a, 0] * placement[0, b] + rot[j, a, 1] * placement[1, b] + rot[j, a, 2] * placement[2, b]
+    local = np.empty(3)
+    for b in range(3):
+        local[b] = rf[0, b] * (center[0] - of[0]) + rf[1, b] * (center[1] - of[1]) + rf[2, b] * (center[2] - of[2])
+    axis = end - start
+    length_sq = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]
+    u = 0.0
+    if length_sq > 0.0:
+        for b in range(3):
+            u += (local[b] - start[b]) * axis[b]
+        u = min(max(u / length_sq, 0.0), 1.0)
+    offset = start + u * axis
+    point = np.empty(3)
+    for a in range(3):
+        point[a] = of[a] + rf[a, 0] * offset[0] + rf[a, 1] * offset[1] + rf[a, 2] * offset[2]
+    return point
+
+
+@_jit_inline
+def _point_jacobian(point: np.ndarray, rot: np.ndarray, origin: np.ndarray, j: int, jv: np.ndarray) -> None:
+    """The translational Jacobian of ``point`` on joint ``j``'s body into ``jv`` (3, n): columns
+    z_k x (x - o_k) for k <= j, zero beyond."""
+    n = jv.shape[1]
+    for k in range(n):
+        if k <= j:
+            zx, zy, zz = rot[k, 0, 2], rot[k, 1, 2], rot[k, 2, 2]
+            rx, ry, rz = point[0] - origin[k, 0], point[1] - origin[k, 1], point[2] - origin[k, 2]
+            jv[0, k] = zy * rz - zz * ry
+            jv[1, k] = zz * rx - zx * rz
+            jv[2, k] = zx * ry - zy * rx
+        else:
+            jv[0, k] = jv[1, k] = jv[2, k] = 0.0
+
+
+@_jit_inline
+def _add_psp_torque(jv: np.ndarray, lam: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
+    """torque += J_i^T Lambda_i F*_psp_i (eq. 4.6), in place."""
+    task_force = np.empty(3)
+    for a in range(3):
+        task_force[a] = lam[a, 0] * force[0] + lam[a, 1] * force[1] + lam[a, 2] * force[2]
+    for k in range(torque.shape[0]):
+        torque[k] += jv[0, k] * task_force[0] + jv[1, k] * task_force[1] + jv[2, k] * task_force[2]
+
+
 @_jit
 def obstacle_psp_torque(
     q: np.ndarray,
@@ -702,25 +784,7 @@ def obstacle_psp_torque(
     :func:`~js10_env.control.osc.obstacle_avoidance_torque` on the env's PSPs (tested).
     """
     n = q.shape[0]
-    rot = np.empty((n, 3, 3))
-    origin = np.empty((n, 3))
-    prev_r = np.eye(3)
-    prev_p = np.zeros(3)
-    for i in range(n):
-        jp = joint_placements[i]
-        # frame of joint i before its rotation: prev * jointPlacement
-        r0 = np.empty((3, 3))
-        for a in range(3):
-            origin[i, a] = prev_p[a] + prev_r[a, 0] * jp[0, 3] + prev_r[a, 1] * jp[1, 3] + prev_r[a, 2] * jp[2, 3]
-            for b in range(3):
-                r0[a, b] = prev_r[a, 0] * jp[0, b] + prev_r[a, 1] * jp[1, b] + prev_r[a, 2] * jp[2, b]
-        c, s = math.cos(q[i]), math.sin(q[i])
-        for a in range(3):  # times Rz(q_i)
-            rot[i, a, 0] = r0[a, 0] * c + r0[a, 1] * s
-            rot[i, a, 1] = -r0[a, 0] * s + r0[a, 1] * c
-            rot[i, a, 2] = r0[a, 2]
-        prev_r = rot[i]
-        prev_p = origin[i]
+    rot, origin = _chain_frames(q, joint_placements)
     torque = np.zeros(n)
     worst = math.inf
     fastest = 0.0
@@ -729,41 +793,12 @@ def obstacle_psp_torque(
     have_tool_lam = False
     for g in range(segment_joint.shape[0]):
         j = segment_joint[g]
-        sp = segment_placements[g]
-        rf = np.empty((3, 3))
-        of = np.empty(3)
-        for a in range(3):
-            of[a] = origin[j, a] + rot[j, a, 0] * sp[0, 3] + rot[j, a, 1] * sp[1, 3] + rot[j, a, 2] * sp[2, 3]
-            for b in range(3):
-                rf[a, b] = rot[j, a, 0] * sp[0, b] + rot[j, a, 1] * sp[1, b] + rot[j, a, 2] * sp[2, b]
-        # closest point of the segment (body frame) to the obstacle centre
-        local = np.empty(3)
-        for b in range(3):
-            local[b] = rf[0, b] * (center[0] - of[0]) + rf[1, b] * (center[1] - of[1]) + rf[2, b] * (center[2] - of[2])
-        axis = segment_end[g] - segment_start[g]
-        length_sq = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]
-        u = 0.0
-        if length_sq > 0.0:
-            for b in range(3):
-                u += (local[b] - segment_start[g, b]) * axis[b]
-            u = min(max(u / length_sq, 0.0), 1.0)
-        offset = segment_start[g] + u * axis
-        point = np.empty(3)
-        for a in range(3):
-            point[a] = of[a] + rf[a, 0] * offset[0] + rf[a, 1] * offset[1] + rf[a, 2] * offset[2]
+        point = _segment_closest_point(rot, origin, j, segment_placements[g], segment_start[g], segment_end[g], center)
         dx, dy, dz = point[0] - center[0], point[1] - center[1], point[2] - center[2]
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         clearance = dist - obstacle_radius - segment_radius[g]
         worst = min(worst, clearance)
-        for k in range(n):  # J_v columns: z_k x (x - o_k) for k <= j, zero beyond
-            if k <= j:
-                zx, zy, zz = rot[k, 0, 2], rot[k, 1, 2], rot[k, 2, 2]
-                rx, ry, rz = point[0] - origin[k, 0], point[1] - origin[k, 1], point[2] - origin[k, 2]
-                jv[0, k] = zy * rz - zz * ry
-                jv[1, k] = zz * rx - zx * rz
-                jv[2, k] = zx * ry - zy * rx
-            else:
-                jv[0, k] = jv[1, k] = jv[2, k] = 0.0
+        _point_jacobian(point, rot, origin, j, jv)
         speed_sq = 0.0
         for a in range(3):
             v = 0.0
@@ -786,11 +821,7 @@ def obstacle_psp_torque(
             lam = tool_lam
         else:
             lam = translational_inertia(jv, mass_inv, floor)
-        task_force = np.empty(3)
-        for a in range(3):
-            task_force[a] = lam[a, 0] * force[0] + lam[a, 1] * force[1] + lam[a, 2] * force[2]
-        for k in range(n):
-            torque[k] += jv[0, k] * task_force[0] + jv[1, k] * task_force[1] + jv[2, k] * task_force[2]
+        _add_psp_torque(jv, lam, force, torque)
     return torque, worst, fastest
 
 
