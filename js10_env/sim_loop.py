@@ -52,6 +52,7 @@ from js10_env.chain import chain_terms
 from js10_env.control.kernels import (
     HAVE_NUMBA,
     _jit,
+    _jit_inline,
     joint_limit_null_torque,
     obstacle_psp_torque,
     pack_workspace_state,
@@ -305,6 +306,51 @@ if HAVE_NUMBA:
         )  # fmt: skip
         return True
 
+    @_jit_inline
+    def _null_space_torque(
+        w: Any, ints: np.ndarray, floats: np.ndarray, zero_null: np.ndarray, psp_joints: np.ndarray, psp_segment_joint: np.ndarray,
+        psp_segment_placements: np.ndarray, psp_starts: np.ndarray, psp_ends: np.ndarray, psp_radii: np.ndarray,
+        obstacle_center: np.ndarray, q_lower: np.ndarray, q_upper: np.ndarray, posture_target: np.ndarray, posture_gain: float,
+    ) -> np.ndarray:  # fmt: skip
+        """The null-space torque Gamma_0's additions at the packed state ``w`` (the workspace
+        record): eq. 4.5-4.7's obstacle potential (when ``ints[I_AVOID]``), the joint-limit
+        potential (gain ``floats[F_JL_GAIN]``) and the posture target, summed in that order;
+        ``zero_null`` when none is on."""
+        avoid = ints[I_AVOID] != 0
+        jl_gain = floats[F_JL_GAIN]
+        null_torque = zero_null
+        if avoid:
+            null_torque = obstacle_psp_torque(
+                w.q, w.qd, psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
+                obstacle_center, floats[F_OBSTACLE_RADIUS], floats[F_OBSTACLE_GAIN], floats[F_OBSTACLE_INFLUENCE], 1e-3,
+                w.mass_matrix_inv, True, w.jacobian, ints[I_TOOL_INERTIA] != 0,
+            )[0]  # fmt: skip
+        if jl_gain != 0.0:
+            jl = joint_limit_null_torque(w.q, w.mass_matrix, q_lower, q_upper, jl_gain, floats[F_JL_MARGIN])
+            null_torque = jl if not avoid else null_torque + jl
+        if posture_gain != 0.0:  # the posture target of the null-space actions
+            posture = posture_null_torque(w.q, w.mass_matrix, posture_target, posture_gain)
+            null_torque = posture if not (avoid or jl_gain != 0.0) else null_torque + posture
+        return null_torque
+
+    @_jit_inline
+    def _needs_python(
+        qvel: np.ndarray, ncon: int, nl: int, normal_force: float, force_limit: float, warnings: np.ndarray,
+        warnings_at_start: np.ndarray, contacts_allowed: float,
+    ) -> bool:  # fmt: skip
+        """Whether the step just taken must go to Python's checks (``PhysicsLoop._classify``): a
+        joint speed near Python's limit, an active joint-limit constraint (``nl``, ``mjData.nl``), a
+        normal force past ``force_limit``, a new MuJoCo warning, or more contacts than the pad's."""
+        qv = 0.0  # Python decides at 2500 (rad/s)^2, with numpy's sum: stop a little before
+        for j in range(qvel.shape[0]):
+            qv += qvel[j] * qvel[j]
+        if not (qv < 2499.0) or nl != 0 or normal_force > force_limit:
+            return True
+        for k in range(warnings.shape[0]):  # any MuJoCo warning during the policy step
+            if warnings[k] != warnings_at_start[k]:
+                return True
+        return ncon > contacts_allowed
+
     @_jit
     def run_physics_steps(
         ints: np.ndarray,
@@ -373,9 +419,7 @@ if HAVE_NUMBA:
         fields = carray(_i32_ptr(data), (ints[I_OFF_NL] // 4 + 1,))
         off_ncon, off_nl = ints[I_OFF_NCON] // 4, ints[I_OFF_NL] // 4
         friction, avoid = ints[I_FRICTION] != 0, ints[I_AVOID] != 0
-        jl_gain, jl_margin = floats[F_JL_GAIN], floats[F_JL_MARGIN]
-        potentials = avoid or jl_gain != 0.0
-        null_from_state = potentials or posture_gain != 0.0
+        null_from_state = avoid or floats[F_JL_GAIN] != 0.0 or posture_gain != 0.0
         force_limit = floats[F_FORCE_LIMIT]
         ints[I_PENDING] = 0
         for i in range(start, stop):
@@ -384,18 +428,10 @@ if HAVE_NUMBA:
             if null_from_state:  # the null-space torques computed from the packed state
                 if not pack_workspace_state(ws, qpos, qvel, pose, jac, mass, nle, grav, jdq):
                     return i, MASS_SINGULAR
-                if avoid:
-                    null_torque = obstacle_psp_torque(
-                        w.q, w.qd, psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
-                        obstacle_center, floats[F_OBSTACLE_RADIUS], floats[F_OBSTACLE_GAIN], floats[F_OBSTACLE_INFLUENCE], 1e-3,
-                        w.mass_matrix_inv, True, w.jacobian, ints[I_TOOL_INERTIA] != 0,
-                    )[0]  # fmt: skip
-                if jl_gain != 0.0:
-                    jl = joint_limit_null_torque(w.q, w.mass_matrix, q_lower, q_upper, jl_gain, jl_margin)
-                    null_torque = jl if not avoid else null_torque + jl
-                if posture_gain != 0.0:  # the posture target of the null-space actions
-                    posture = posture_null_torque(w.q, w.mass_matrix, posture_target, posture_gain)
-                    null_torque = posture if not potentials else null_torque + posture
+                null_torque = _null_space_torque(
+                    w, ints, floats, zero_null, psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
+                    obstacle_center, q_lower, q_upper, posture_target, posture_gain,
+                )  # fmt: skip
             status = physics_step(
                 ws, pose, jac, mass, nle, grav, jdq, qpos, qvel, ctrl, sensordata, ft_xmat, kp, kv, omega, omega_bar,
                 wrench_desired, force_integral, flags, params, target_positions, target_velocities, target_accelerations,
@@ -411,16 +447,7 @@ if HAVE_NUMBA:
                     ints[I_PENDING] = 1
                     return i, NEEDS_PYTHON
                 normal[i] = summary[1]
-            qv = 0.0  # Python decides at 2500 (rad/s)^2, with numpy's sum: stop a little before
-            for j in range(qvel.shape[0]):
-                qv += qvel[j] * qvel[j]
-            ncon = fields[off_ncon]
-            if not (qv < 2499.0) or fields[off_nl] != 0 or normal[i] > force_limit:
-                return i, NEEDS_PYTHON
-            for k in range(warnings.shape[0]):  # any MuJoCo warning during the policy step
-                if warnings[k] != warnings_at_start[k]:
-                    return i, NEEDS_PYTHON
-            if ncon > (summary[0] if friction else 0.0):
+            if _needs_python(qvel, fields[off_ncon], fields[off_nl], normal[i], force_limit, warnings, warnings_at_start, summary[0] if friction else 0.0):
                 return i, NEEDS_PYTHON
         return stop, DONE
 
