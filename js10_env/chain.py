@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env import _numba_cache  # noqa: F401  (numba's cache dir, keyed by the kernel sources: before any kernel is defined)
-from js10_env.control.kernels import HAVE_NUMBA, _jit
+from js10_env.control.kernels import HAVE_NUMBA, _jit, _jit_inline
 
 
 @dataclass(frozen=True)
@@ -86,6 +86,131 @@ def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[0], out[1], out[2] = x, y, z
 
 
+@_jit_inline
+def _operational_frame(
+    k: int, fp: np.ndarray, rot: np.ndarray, org: np.ndarray, axis: np.ndarray, omega: np.ndarray, alpha: np.ndarray,
+    acc0: np.ndarray, pose: np.ndarray, jac: np.ndarray, jdot_qdot: np.ndarray, r: np.ndarray, tmp: np.ndarray, tmp2: np.ndarray,
+) -> None:  # fmt: skip
+    """The operational frame (placement ``fp`` on joint ``k``): ``pose`` (4, 4), J (eq. 3.11) and Jdot qdot."""
+    n = jac.shape[1]
+    for a in range(3):
+        for b in range(3):
+            pose[a, b] = rot[k, a, 0] * fp[0, b] + rot[k, a, 1] * fp[1, b] + rot[k, a, 2] * fp[2, b]
+        pose[a, 3] = org[k, a] + rot[k, a, 0] * fp[0, 3] + rot[k, a, 1] * fp[1, 3] + rot[k, a, 2] * fp[2, 3]
+        pose[3, a] = 0.0
+    pose[3, 3] = 1.0
+    for j in range(n):
+        if j <= k:
+            for a in range(3):
+                r[a] = pose[a, 3] - org[j, a]
+            _cross(axis[j], r, tmp)
+            for a in range(3):
+                jac[a, j] = tmp[a]
+                jac[3 + a, j] = axis[j, a]
+        else:
+            for a in range(6):
+                jac[a, j] = 0.0
+    for a in range(3):
+        r[a] = pose[a, 3] - org[k, a]
+    _cross(omega[k], r, tmp)
+    _cross(omega[k], tmp, tmp2)
+    _cross(alpha[k], r, tmp)
+    for a in range(3):
+        jdot_qdot[a] = acc0[k, a] + tmp[a] + tmp2[a]
+        jdot_qdot[3 + a] = alpha[k, a]
+
+
+@_jit_inline
+def _joint_space_inertia(
+    masses: np.ndarray, armature: np.ndarray, org: np.ndarray, axis: np.ndarray, com_w: np.ndarray, inertia_world: np.ndarray,
+    mass: np.ndarray, r: np.ndarray, tmp: np.ndarray,
+) -> None:  # fmt: skip
+    """A(q) = sum_i m_i Jv_ci^T Jv_ci + Jw_i^T I_i^world Jw_i + diag(armature) (eq. 3.22), full and symmetric."""
+    n = mass.shape[0]
+    for a in range(n):
+        for b in range(n):
+            mass[a, b] = 0.0
+    jv = np.empty((3, n))
+    for i in range(n):
+        for j in range(i + 1):
+            for a in range(3):
+                r[a] = com_w[i, a] - org[j, a]
+            _cross(axis[j], r, tmp)
+            for a in range(3):
+                jv[a, j] = tmp[a]
+        inertia_w = inertia_world[i]
+        mi = masses[i]
+        for a in range(i + 1):
+            for b in range(a, i + 1):
+                lin = jv[0, a] * jv[0, b] + jv[1, a] * jv[1, b] + jv[2, a] * jv[2, b]
+                ang = 0.0
+                for u in range(3):
+                    ang += axis[a, u] * (inertia_w[u, 0] * axis[b, 0] + inertia_w[u, 1] * axis[b, 1] + inertia_w[u, 2] * axis[b, 2])
+                mass[a, b] += mi * lin + ang
+    for a in range(n):
+        mass[a, a] += armature[a]
+        for b in range(a + 1, n):
+            mass[b, a] = mass[a, b]
+
+
+@_jit_inline
+def _newton_euler_bias(
+    masses: np.ndarray, gravity: np.ndarray, org: np.ndarray, axis: np.ndarray, omega: np.ndarray, alpha: np.ndarray,
+    acc: np.ndarray, com_w: np.ndarray, inertia_world: np.ndarray, nle: np.ndarray, grav: np.ndarray, r: np.ndarray,
+    tmp: np.ndarray, tmp2: np.ndarray,
+) -> None:  # fmt: skip
+    """b + g and g by Newton-Euler (eq. 3.23-3.26): link forces at the COMs, moments summed inward."""
+    n = nle.shape[0]
+    force = np.zeros(3)  # f_{i+1}: force of link i+1 on link i's outboard side, accumulated
+    moment = np.zeros(3)  # n_{i+1} about the origin of joint i+1
+    gforce = np.zeros(3)
+    gmoment = np.zeros(3)
+    fi = np.empty(3)
+    ni = np.empty(3)
+    iw = np.empty(3)
+    for i in range(n - 1, -1, -1):
+        inertia_w = inertia_world[i]
+        for a in range(3):
+            r[a] = com_w[i, a] - org[i, a]
+        # COM acceleration: a_i + alpha_i x r + omega_i x (omega_i x r)
+        _cross(omega[i], r, tmp)
+        _cross(omega[i], tmp, tmp2)
+        _cross(alpha[i], r, tmp)
+        mi = masses[i]
+        for a in range(3):
+            fi[a] = mi * (acc[i, a] + tmp[a] + tmp2[a])
+        # moment about the COM: I alpha + omega x (I omega)
+        for a in range(3):
+            iw[a] = inertia_w[a, 0] * omega[i, 0] + inertia_w[a, 1] * omega[i, 1] + inertia_w[a, 2] * omega[i, 2]
+        _cross(omega[i], iw, tmp)
+        for a in range(3):
+            ni[a] = inertia_w[a, 0] * alpha[i, 0] + inertia_w[a, 1] * alpha[i, 1] + inertia_w[a, 2] * alpha[i, 2] + tmp[a]
+        # about joint i's origin: n_i = N_i + r_c x F_i + n_{i+1} + (p_{i+1} - p_i) x f_{i+1}
+        _cross(r, fi, tmp)
+        if i + 1 < n:
+            for a in range(3):
+                tmp2[a] = org[i + 1, a] - org[i, a]
+            _cross(tmp2, force, iw)
+        else:
+            iw[0], iw[1], iw[2] = 0.0, 0.0, 0.0
+        for a in range(3):
+            moment[a] = ni[a] + tmp[a] + moment[a] + iw[a]
+            force[a] = fi[a] + force[a]
+        nle[i] = axis[i, 0] * moment[0] + axis[i, 1] * moment[1] + axis[i, 2] * moment[2]
+        # gravity alone: F_i = -m_i g at the COM
+        for a in range(3):
+            fi[a] = -mi * gravity[a]
+        _cross(r, fi, tmp)
+        if i + 1 < n:
+            _cross(tmp2, gforce, iw)
+        else:
+            iw[0], iw[1], iw[2] = 0.0, 0.0, 0.0
+        for a in range(3):
+            gmoment[a] = tmp[a] + gmoment[a] + iw[a]
+            gforce[a] = fi[a] + gforce[a]
+        grav[i] = axis[i, 0] * gmoment[0] + axis[i, 1] * gmoment[1] + axis[i, 2] * gmoment[2]
+
+
 @_jit
 def chain_terms(
     q: np.ndarray,
@@ -122,6 +247,8 @@ def chain_terms(
     tmp = np.empty(3)
     tmp2 = np.empty(3)
     r = np.empty(3)
+    # the forward recursion: frames, velocities, accelerations at qddot = 0, COMs, inertias (one loop here: as
+    # per-joint helpers, even inlined, the model update took 5 % longer in benchmarks/bench_core.py)
     for i in range(n):
         c, s = np.cos(q[i]), np.sin(q[i])
         pl = placements[i]
@@ -172,111 +299,9 @@ def chain_terms(
                     for v in range(3):
                         acc_ab += rot[i, a, u] * ii[u, v] * rot[i, b, v]
                 inertia_world[i, a, b] = acc_ab
-
-    # the operational frame: pose, J (eq. 3.11), Jdot qdot
-    k = frame_joint
-    fp = frame_placement
-    for a in range(3):
-        for b in range(3):
-            pose[a, b] = rot[k, a, 0] * fp[0, b] + rot[k, a, 1] * fp[1, b] + rot[k, a, 2] * fp[2, b]
-        pose[a, 3] = org[k, a] + rot[k, a, 0] * fp[0, 3] + rot[k, a, 1] * fp[1, 3] + rot[k, a, 2] * fp[2, 3]
-        pose[3, a] = 0.0
-    pose[3, 3] = 1.0
-    for j in range(n):
-        if j <= k:
-            for a in range(3):
-                r[a] = pose[a, 3] - org[j, a]
-            _cross(axis[j], r, tmp)
-            for a in range(3):
-                jac[a, j] = tmp[a]
-                jac[3 + a, j] = axis[j, a]
-        else:
-            for a in range(6):
-                jac[a, j] = 0.0
-    for a in range(3):
-        r[a] = pose[a, 3] - org[k, a]
-    _cross(omega[k], r, tmp)
-    _cross(omega[k], tmp, tmp2)
-    _cross(alpha[k], r, tmp)
-    for a in range(3):
-        jdot_qdot[a] = acc0[k, a] + tmp[a] + tmp2[a]
-        jdot_qdot[3 + a] = alpha[k, a]
-
-    # A(q) = sum_i m_i Jv_ci^T Jv_ci + Jw_i^T I_i^world Jw_i + diag(armature)   (eq. 3.22)
-    for a in range(n):
-        for b in range(n):
-            mass[a, b] = 0.0
-    jv = np.empty((3, n))
-    for i in range(n):
-        for j in range(i + 1):
-            for a in range(3):
-                r[a] = com_w[i, a] - org[j, a]
-            _cross(axis[j], r, tmp)
-            for a in range(3):
-                jv[a, j] = tmp[a]
-        inertia_w = inertia_world[i]
-        mi = masses[i]
-        for a in range(i + 1):
-            for b in range(a, i + 1):
-                lin = jv[0, a] * jv[0, b] + jv[1, a] * jv[1, b] + jv[2, a] * jv[2, b]
-                ang = 0.0
-                for u in range(3):
-                    ang += axis[a, u] * (inertia_w[u, 0] * axis[b, 0] + inertia_w[u, 1] * axis[b, 1] + inertia_w[u, 2] * axis[b, 2])
-                mass[a, b] += mi * lin + ang
-    for a in range(n):
-        mass[a, a] += armature[a]
-        for b in range(a + 1, n):
-            mass[b, a] = mass[a, b]
-
-    # b + g and g by Newton-Euler (eq. 3.23-3.26): link forces at the COMs, moments summed inward
-    force = np.zeros(3)  # f_{i+1}: force of link i+1 on link i's outboard side, accumulated
-    moment = np.zeros(3)  # n_{i+1} about the origin of joint i+1
-    gforce = np.zeros(3)
-    gmoment = np.zeros(3)
-    fi = np.empty(3)
-    ni = np.empty(3)
-    iw = np.empty(3)
-    for i in range(n - 1, -1, -1):
-        inertia_w = inertia_world[i]
-        for a in range(3):
-            r[a] = com_w[i, a] - org[i, a]
-        # COM acceleration: a_i + alpha_i x r + omega_i x (omega_i x r)
-        _cross(omega[i], r, tmp)
-        _cross(omega[i], tmp, tmp2)
-        _cross(alpha[i], r, tmp)
-        mi = masses[i]
-        for a in range(3):
-            fi[a] = mi * (acc[i, a] + tmp[a] + tmp2[a])
-        # moment about the COM: I alpha + omega x (I omega)
-        for a in range(3):
-            iw[a] = inertia_w[a, 0] * omega[i, 0] + inertia_w[a, 1] * omega[i, 1] + inertia_w[a, 2] * omega[i, 2]
-        _cross(omega[i], iw, tmp)
-        for a in range(3):
-            ni[a] = inertia_w[a, 0] * alpha[i, 0] + inertia_w[a, 1] * alpha[i, 1] + inertia_w[a, 2] * alpha[i, 2] + tmp[a]
-        # about joint i's origin: n_i = N_i + r_c x F_i + n_{i+1} + (p_{i+1} - p_i) x f_{i+1}
-        _cross(r, fi, tmp)
-        if i + 1 < n:
-            for a in range(3):
-                tmp2[a] = org[i + 1, a] - org[i, a]
-            _cross(tmp2, force, iw)
-        else:
-            iw[0], iw[1], iw[2] = 0.0, 0.0, 0.0
-        for a in range(3):
-            moment[a] = ni[a] + tmp[a] + moment[a] + iw[a]
-            force[a] = fi[a] + force[a]
-        nle[i] = axis[i, 0] * moment[0] + axis[i, 1] * moment[1] + axis[i, 2] * moment[2]
-        # gravity alone: F_i = -m_i g at the COM
-        for a in range(3):
-            fi[a] = -mi * gravity[a]
-        _cross(r, fi, tmp)
-        if i + 1 < n:
-            _cross(tmp2, gforce, iw)
-        else:
-            iw[0], iw[1], iw[2] = 0.0, 0.0, 0.0
-        for a in range(3):
-            gmoment[a] = tmp[a] + gmoment[a] + iw[a]
-            gforce[a] = fi[a] + gforce[a]
-        grav[i] = axis[i, 0] * gmoment[0] + axis[i, 1] * gmoment[1] + axis[i, 2] * gmoment[2]
+    _operational_frame(frame_joint, frame_placement, rot, org, axis, omega, alpha, acc0, pose, jac, jdot_qdot, r, tmp, tmp2)
+    _joint_space_inertia(masses, armature, org, axis, com_w, inertia_world, mass, r, tmp)
+    _newton_euler_bias(masses, gravity, org, axis, omega, alpha, acc, com_w, inertia_world, nle, grav, r, tmp, tmp2)
 
 
 __all__ = ["HAVE_NUMBA", "ChainParameters", "chain_terms"]
