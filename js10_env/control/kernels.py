@@ -650,22 +650,7 @@ def rotate_wrench(site_xmat: np.ndarray, sensordata: np.ndarray, force_adr: int,
 def translational_inertia(jv: np.ndarray, mass_inv: np.ndarray, floor: float) -> np.ndarray:
     """Lambda = (J_v A^-1 J_v^T)^-1 of a point with translational Jacobian ``jv`` (3, n), robust
     as :func:`~js10_env.control.osc.task_inertia` (eq. 3.40)."""
-    n = mass_inv.shape[0]
-    jai = np.zeros((3, n))
-    for a in range(3):
-        for b in range(n):
-            acc = 0.0
-            for m in range(n):
-                acc += jv[a, m] * mass_inv[m, b]
-            jai[a, b] = acc
-    lam_inv = np.empty((3, 3))
-    for a in range(3):
-        for b in range(3):
-            acc = 0.0
-            for m in range(n):
-                acc += jai[a, m] * jv[b, m]
-            lam_inv[a, b] = acc
-    return task_inverse(lam_inv, floor)[0]
+    return task_inverse(_task_inertia_inverse(jv, mass_inv, 3)[1], floor)[0]
 
 
 @_jit_inline
