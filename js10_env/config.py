@@ -207,6 +207,12 @@ class EnvConfig:
     action: ``clip(action_for(**residual_base) + residual_scale * action, -1, 1)``."""
     residual_scale: float | list[float] | tuple[float, ...] = 1.0
     """Scale of the residual, one value or one per action dimension, in [0, 2]."""
+    clearance_reward_distance: float | None = None
+    """ObstacleCircling, a training aid beyond the task's published reward: add the reward term
+    ``clearance_margin``, -(d - c) / d at each policy step whose obstacle clearance c (m, the
+    ``min_clearance_mm`` metric's) is below this d (m, in (0.03, 1]), else 0; weight it with
+    ``reward_weights``. None (the default, every ``-v0``/``-v1`` episode as published) has no such
+    term, so only the step at 30 mm asks for clearance."""
     reward_weights: dict[str, float] | None = None
     """Multipliers of reward terms by name (``{"impact": 2.5}``), applied to the terms in
     ``info`` too (the reward stays their sum); names from the task's ``reward_term_names``,
@@ -295,6 +301,12 @@ class EnvConfig:
         self._check_observation_extras()
         if self.residual_base is not None and not isinstance(self.residual_base, dict):
             raise ConfigError(f"residual_base must be a dict of action_for's arguments or None, got {self.residual_base!r}")
+        if self.clearance_reward_distance is not None:
+            if self.task != "ObstacleCircling":
+                raise ConfigError(f"clearance_reward_distance is for ObstacleCircling only, got task={self.task!r}")
+            d = self.clearance_reward_distance
+            if not (_is_real(d) and 0.03 < d <= 1.0):
+                raise ConfigError(f"clearance_reward_distance must be a number in (0.03, 1] m or None, got {d!r}")
         if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
             raise ConfigError(f"reward_weights must be a dict of term name -> weight or None, got {self.reward_weights!r}")
         object.__setattr__(self, "osc", self.osc_config())
@@ -357,7 +369,7 @@ class EnvConfig:
         if self.task == "FreeMotion":
             return {"task_dof": self.task_dof}
         if self.task == "ObstacleCircling":
-            return {"setting": self.circling_setting}
+            return {"setting": self.circling_setting, "clearance_reward_distance": self.clearance_reward_distance}
         return {}
 
     def _check_plant(self) -> None:

@@ -437,12 +437,14 @@ class ObstacleCirclingTask(Task):
     duration = 5.0
     thesis_figure = "Fig. 5.15-5.16"
 
-    def __init__(self, thesis_setting: bool = False, setting: CirclingSetting | None = None) -> None:
+    def __init__(self, thesis_setting: bool = False, setting: CirclingSetting | None = None, clearance_reward_distance: float | None = None) -> None:
         super().__init__(thesis_setting)
         if setting is not None and not isinstance(setting, CirclingSetting):
             raise ConfigError(f"setting must be a CirclingSetting or None, got {setting!r}")
         self.setting = setting
         """The randomized setting's ranges (None: the v0 draw)."""
+        self.clearance_reward_distance = clearance_reward_distance
+        """d of the ``clearance_margin`` reward term (m; None: no such term), ``EnvConfig.clearance_reward_distance``."""
         self.nominal = Circle(np.array([0.85, 0.0, 0.9]), 0.2, 4.0)
         self.nominal_obstacle = SphereObstacle((0.84, 0.12, 0.58), 0.08)
         self.q_seed = np.radians([0.0, -30.0, 30.0, 0.0, -60.0, 0.0])
@@ -504,12 +506,16 @@ class ObstacleCirclingTask(Task):
         return env.last_clearance  # type: ignore[attr-defined]  # the env computes it once per env step
 
     def reward_term_names(self) -> tuple[str, ...]:
-        return (*super().reward_term_names(), "clearance")
+        margin = ("clearance_margin",) if self.clearance_reward_distance is not None else ()
+        return (*super().reward_term_names(), "clearance", *margin)
 
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
         terms = super().reward_terms(env, pos_err, ori_err, effort)
         clearance = env.last_clearance  # type: ignore[attr-defined]
         terms["clearance"] = -1.0 if clearance < 0.03 else 0.0
+        d = self.clearance_reward_distance
+        if d is not None:
+            terms["clearance_margin"] = -(d - clearance) / d if clearance < d else 0.0
         return terms
 
     def is_success(self, env: object) -> bool:

@@ -276,6 +276,21 @@ def _policy_tensors(path: Path) -> dict[str, np.ndarray]:
     return {k: v.detach().cpu().numpy().copy() for k, v in model.policy.state_dict().items()}
 
 
+def test_a_run_is_reproduced_to_the_bit_by_its_seed(tmp_path: Path) -> None:
+    """Two PPO runs of one command (two envs in the native vector env, the evaluation callback on) end
+    with the same weights to the bit and the same evaluation curve; another seed's weights differ. So a
+    shipped policy's recorded command makes that policy again on the same machine and versions."""
+    small = ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=2", "policy_kwargs=dict(net_arch=[16])"]
+    argv = ["--env", ENV, "--algo", "ppo", "--n-envs", "2", "--vec", "native", "--timesteps", "256", "--eval-freq", "128", *small, *QUIET]
+    for root, seed in (("a", "5"), ("b", "5"), ("c", "6")):
+        assert run_train([*argv, "--seed", seed, "--run-root", str(tmp_path / root)]) == 0
+    a, b, c = (only_run_dir(tmp_path / root, "ppo") for root in ("a", "b", "c"))
+    want, got, other = (_policy_tensors(run / "final_model.zip") for run in (a, b, c))
+    assert want.keys() == got.keys() and all(np.array_equal(want[k], got[k]) for k in want)
+    assert (a / "eval_curve.csv").read_text() == (b / "eval_curve.csv").read_text()
+    assert not all(np.array_equal(want[k], other[k]) for k in want)
+
+
 def test_init_from_starts_a_new_run_from_another_ids_weights(tmp_path: Path) -> None:
     """A -v0 model's weights start a -v1 run: at learning rate 0 the final weights are the source's
     to the bit, the new run's config records where they came from, and a fresh run's are not."""

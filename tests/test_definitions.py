@@ -17,9 +17,12 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
+import js10_env  # noqa: F401  (registers the ids)
+from js10_env.errors import ConfigError
 from js10_env.tasks import (
     FreeMotionTask,
     ObstacleCirclingTask,
@@ -368,6 +371,32 @@ def test_obstacle_reward_terms() -> None:
     assert near == pytest.approx({"tracking": -0.02, "effort": -1e-3, "clearance": -1.0}, rel=1e-12)
     assert task.reward_terms(SimpleNamespace(last_clearance=0.031), 0.002, 0.0, 1.0)["clearance"] == 0.0
     assert task.reward_terms(SimpleNamespace(last_clearance=-0.01), 0.0, 0.0, 0.0)["clearance"] == -1.0  # penetrating
+
+
+def test_obstacle_clearance_margin_term_is_a_hinge_below_its_distance() -> None:
+    """``clearance_reward_distance`` d adds -(d - c) / d below d and 0 above (closed form), and the env
+    weights it by ``reward_weights`` and sums it into the reward; without the option there is no term."""
+    task = fresh(ObstacleCirclingTask(clearance_reward_distance=0.12))
+    assert task.reward_term_names() == ("tracking", "effort", "clearance", "clearance_margin")
+    margin = {c: task.reward_terms(SimpleNamespace(last_clearance=c), 0.0, 0.0, 0.0)["clearance_margin"] for c in (0.0, 0.03, 0.09, 0.12, 0.2)}
+    assert margin == pytest.approx({0.0: -1.0, 0.03: -0.75, 0.09: -0.25, 0.12: 0.0, 0.2: 0.0}, rel=1e-12, abs=1e-15)
+    env = gym.make("JS10/ObstacleCircling-v1", clearance_reward_distance=0.12, reward_weights={"clearance_margin": 0.05}).unwrapped
+    env.reset(seed=3)
+    for _ in range(env.max_steps):  # to a step inside the hinge
+        _, reward, _, _, info = env.step(np.zeros(env.action_space.shape))
+        if env.last_clearance < 0.12:
+            break
+    c = env.last_clearance
+    assert c < 0.12
+    assert info["reward_clearance_margin"] == pytest.approx(0.05 * min(0.0, (c - 0.12) / 0.12), rel=1e-12, abs=1e-15)
+    assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")), rel=1e-12)
+    plain = gym.make("JS10/ObstacleCircling-v1").unwrapped
+    plain.reset(seed=3)
+    assert "reward_clearance_margin" not in plain.step(np.zeros(plain.action_space.shape))[4]
+    with pytest.raises(ConfigError, match="clearance_reward_distance"):
+        gym.make("JS10/ObstacleCircling-v1", clearance_reward_distance=0.03)
+    with pytest.raises(ConfigError, match="ObstacleCircling only"):
+        gym.make("JS10/FreeMotion-v1", clearance_reward_distance=0.1)
 
 
 # ---------------------------------------------------------------------------------------------
