@@ -209,10 +209,12 @@ class EnvConfig:
     """Scale of the residual, one value or one per action dimension, in [0, 2]."""
     clearance_reward_distance: float | None = None
     """ObstacleCircling, a training aid beyond the task's published reward: add the reward term
-    ``clearance_margin``, -(d - c) / d at each policy step whose obstacle clearance c (m, the
-    ``min_clearance_mm`` metric's) is below this d (m, in (0.03, 1]), else 0; weight it with
-    ``reward_weights``. None (the default, every ``-v0``/``-v1`` episode as published) has no such
-    term, so only the step at 30 mm asks for clearance."""
+    ``clearance_margin``, which pays at each policy step the growth of the episode's worst
+    shortfall below this d (m, in (0.03, 1]), max(0, d - c_min) / d with c_min the running
+    minimum of the clearance (the ``min_clearance_mm`` metric), as a negative reward; an episode's
+    terms sum to -max(0, d - c_min) / d of its ``min_clearance_mm``, and a step that sets no new
+    minimum pays 0. Weight it with ``reward_weights``. None (the default, every ``-v0``/``-v1``
+    episode as published) has no such term, so only the step at 30 mm asks for clearance."""
     reward_weights: dict[str, float] | None = None
     """Multipliers of reward terms by name (``{"impact": 2.5}``), applied to the terms in
     ``info`` too (the reward stays their sum); names from the task's ``reward_term_names``,

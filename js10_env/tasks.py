@@ -489,6 +489,7 @@ class ObstacleCirclingTask(Task):
     def reset_metrics(self) -> None:
         super().reset_metrics()
         self.min_clearance = math.inf
+        self._margin_paid = self._margin_step = 0.0
         self.collisions = 0
         self._in_collision = False
 
@@ -501,6 +502,10 @@ class ObstacleCirclingTask(Task):
 
     def policy_update(self, env: object) -> None:
         self.min_clearance = min(self.min_clearance, env.last_clearance)  # type: ignore[attr-defined]
+        d = self.clearance_reward_distance
+        if d is not None:  # the clearance_margin term pays each step's growth of the worst shortfall below d
+            worst = max(0.0, d - self.min_clearance) / d
+            self._margin_step, self._margin_paid = worst - self._margin_paid, worst
 
     def task_distance(self, env: object) -> float:
         return env.last_clearance  # type: ignore[attr-defined]  # the env computes it once per env step
@@ -513,9 +518,8 @@ class ObstacleCirclingTask(Task):
         terms = super().reward_terms(env, pos_err, ori_err, effort)
         clearance = env.last_clearance  # type: ignore[attr-defined]
         terms["clearance"] = -1.0 if clearance < 0.03 else 0.0
-        d = self.clearance_reward_distance
-        if d is not None:
-            terms["clearance_margin"] = -(d - clearance) / d if clearance < d else 0.0
+        if self.clearance_reward_distance is not None:
+            terms["clearance_margin"] = -self._margin_step
         return terms
 
     def is_success(self, env: object) -> bool:

@@ -373,23 +373,40 @@ def test_obstacle_reward_terms() -> None:
     assert task.reward_terms(SimpleNamespace(last_clearance=-0.01), 0.0, 0.0, 0.0)["clearance"] == -1.0  # penetrating
 
 
-def test_obstacle_clearance_margin_term_is_a_hinge_below_its_distance() -> None:
-    """``clearance_reward_distance`` d adds -(d - c) / d below d and 0 above (closed form), and the env
+def test_obstacle_clearance_margin_pays_the_growth_of_the_worst_shortfall() -> None:
+    """``clearance_reward_distance`` d: each step's clearance_margin is minus the growth of
+    max(0, d - running minimum) / d, so a step that sets no new minimum below d pays 0 and an episode's
+    terms sum to -max(0, d - min_clearance) / d (closed forms on a synthetic clearance trace); the env
     weights it by ``reward_weights`` and sums it into the reward; without the option there is no term."""
     task = fresh(ObstacleCirclingTask(clearance_reward_distance=0.12))
     assert task.reward_term_names() == ("tracking", "effort", "clearance", "clearance_margin")
-    margin = {c: task.reward_terms(SimpleNamespace(last_clearance=c), 0.0, 0.0, 0.0)["clearance_margin"] for c in (0.0, 0.03, 0.09, 0.12, 0.2)}
-    assert margin == pytest.approx({0.0: -1.0, 0.03: -0.75, 0.09: -0.25, 0.12: 0.0, 0.2: 0.0}, rel=1e-12, abs=1e-15)
-    env = gym.make("JS10/ObstacleCircling-v1", clearance_reward_distance=0.12, reward_weights={"clearance_margin": 0.05}).unwrapped
+    env = SimpleNamespace(last_clearance=math.inf)
+    trace = [0.2, 0.108, 0.115, 0.09, 0.09, 0.1, 0.06, 0.3]
+    want = [0.0, -0.012 / 0.12, 0.0, -0.018 / 0.12, 0.0, 0.0, -0.03 / 0.12, 0.0]
+    got = []
+    for c in trace:
+        env.last_clearance = c
+        task.policy_update(env)
+        got.append(task.reward_terms(env, 0.0, 0.0, 0.0)["clearance_margin"])
+    assert got == pytest.approx(want, rel=1e-9, abs=1e-15)
+    assert sum(got) == pytest.approx(-(0.12 - 0.06) / 0.12, rel=1e-12)
+    task.reset_metrics()
+    env.last_clearance = 0.11
+    task.policy_update(env)
+    assert task.reward_terms(env, 0.0, 0.0, 0.0)["clearance_margin"] == pytest.approx(-0.01 / 0.12, rel=1e-12)  # a new episode pays afresh
+
+
+def test_env_weights_the_clearance_margin_term_and_sums_it_into_the_reward() -> None:
+    env = gym.make("JS10/ObstacleCircling-v1", clearance_reward_distance=0.2, reward_weights={"clearance_margin": 5.0}).unwrapped
     env.reset(seed=3)
-    for _ in range(env.max_steps):  # to a step inside the hinge
+    total = 0.0
+    for _ in range(50):
         _, reward, _, _, info = env.step(np.zeros(env.action_space.shape))
-        if env.last_clearance < 0.12:
-            break
-    c = env.last_clearance
-    assert c < 0.12
-    assert info["reward_clearance_margin"] == pytest.approx(0.05 * min(0.0, (c - 0.12) / 0.12), rel=1e-12, abs=1e-15)
-    assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")), rel=1e-12)
+        assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")), rel=1e-12)
+        total += info["reward_clearance_margin"]
+    low = env.task.min_clearance
+    assert low < 0.2
+    assert total == pytest.approx(-5.0 * (0.2 - low) / 0.2, rel=1e-9)
     plain = gym.make("JS10/ObstacleCircling-v1").unwrapped
     plain.reset(seed=3)
     assert "reward_clearance_margin" not in plain.step(np.zeros(plain.action_space.shape))[4]
