@@ -7,8 +7,12 @@ trains ``--timesteps`` steps with SB3's PPO on this process's CPU. From the env'
 wall time it prints what a vector env k times as fast would do to training: 1 / (1 - s + s / k)
 (Amdahl's law; k = 1.5 is the scale-out issue's target).
 
+``--samples-per-update S`` sets n_steps to S / n_envs, so that runs with different ``--n-envs`` collect
+the same rollout per update (the YAML's n_steps x 2 envs is 2048 for FreeMotion-v1); without it n_steps
+is the YAML's.
+
 Run: python benchmarks/train_time_split.py [--env JS10/FreeMotion-v1] [--timesteps 16384]
-     [--n-envs 2] [--vec native] [--markdown]
+     [--n-envs 2] [--vec native] [--samples-per-update S] [--markdown]
 """
 
 from __future__ import annotations
@@ -44,9 +48,13 @@ class TimedVecEnv(VecEnvWrapper):
         return out
 
 
-def measure(env_id: str, timesteps: int, n_envs: int, vec: str, seed: int = 0) -> dict[str, float]:
+def measure(env_id: str, timesteps: int, n_envs: int, vec: str, seed: int = 0, samples_per_update: int | None = None) -> dict[str, float]:
     """Train ``timesteps`` steps; returns wall seconds, env seconds, their share and the rates."""
     hyper = load_hyperparams(env_id, "ppo")
+    if samples_per_update is not None:
+        if samples_per_update % n_envs or samples_per_update // n_envs < 2:
+            raise SystemExit(f"--samples-per-update must be a multiple of --n-envs with at least 2 steps per env, got {samples_per_update}")
+        hyper = {**hyper, "n_steps": samples_per_update // n_envs}
     venv = TimedVecEnv(make_envs(env_id, n_envs, seed, hyper.get("env_kwargs"), vec=vec))
     kwargs = build_model_kwargs("ppo", hyper)
     model = PPO(hyper.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu", verbose=0, **kwargs)
@@ -65,16 +73,18 @@ def main() -> None:
     parser.add_argument("--timesteps", type=int, default=16384)
     parser.add_argument("--n-envs", type=int, default=2)
     parser.add_argument("--vec", default="native", choices=("native", "dummy", "subproc"))
+    parser.add_argument("--samples-per-update", type=int, default=None, help="n_steps x n_envs (default: the YAML's n_steps)")
     parser.add_argument("--markdown", action="store_true")
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     rows = []
     for env_id in args.env or ["JS10/FreeMotion-v1", "JS10/Polishing-v1"]:
-        m = measure(env_id, args.timesteps, args.n_envs, args.vec)
+        m = measure(env_id, args.timesteps, args.n_envs, args.vec, samples_per_update=args.samples_per_update)
         gain = 1.0 / (1.0 - m["share"] + m["share"] / 1.5)
         bound = 1.0 / (1.0 - m["share"])
         rows.append((env_id, m, gain, bound))
-    print(f"torch threads {torch.get_num_threads()}, {args.n_envs} envs ({args.vec}), {args.timesteps} steps per run")
+    per_update = f", {args.samples_per_update} samples per update" if args.samples_per_update else ""
+    print(f"torch threads {torch.get_num_threads()}, {args.n_envs} envs ({args.vec}), {args.timesteps} steps per run{per_update}")
     head = (
         "| env id | wall (s) | in the env (s) | env share | training steps/s | env steps/s while stepping"
         " | training at a 1.5x env | at an infinitely fast env |"
