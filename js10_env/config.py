@@ -304,11 +304,11 @@ class EnvConfig:
         if self.residual_base is not None and not isinstance(self.residual_base, dict):
             raise ConfigError(f"residual_base must be a dict of action_for's arguments or None, got {self.residual_base!r}")
         if self.clearance_reward_distance is not None:
+            from js10_env.tasks import check_clearance_reward_distance
+
             if self.task != "ObstacleCircling":
                 raise ConfigError(f"clearance_reward_distance is for ObstacleCircling only, got task={self.task!r}")
-            d = self.clearance_reward_distance
-            if not (_is_real(d) and 0.03 < d <= 1.0):
-                raise ConfigError(f"clearance_reward_distance must be a number in (0.03, 1] m or None, got {d!r}")
+            check_clearance_reward_distance(self.clearance_reward_distance)
         if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
             raise ConfigError(f"reward_weights must be a dict of term name -> weight or None, got {self.reward_weights!r}")
         object.__setattr__(self, "osc", self.osc_config())

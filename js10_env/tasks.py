@@ -429,6 +429,12 @@ def circling_setting(value: object) -> CirclingSetting | None:
     raise ConfigError(f"circling_setting must be None, 'v0', 'v1' or a CirclingSetting, got {value!r}")
 
 
+def check_clearance_reward_distance(value: object) -> None:
+    """Refuse a ``clearance_reward_distance`` (m) that is not None or a number in (0.03, 1]."""
+    if value is not None and not (isinstance(value, (int, float)) and not isinstance(value, bool) and 0.03 < value <= 1.0):
+        raise ConfigError(f"clearance_reward_distance must be a number in (0.03, 1] m or None, got {value!r}")
+
+
 class ObstacleCirclingTask(Task):
     """Thesis 5.3 (Fig. 5.15-5.16): the tool circles (3 position axes) beside a sphere placed
     where the forearm would sweep through it; only the redundancy can keep the links clear."""
@@ -443,6 +449,7 @@ class ObstacleCirclingTask(Task):
             raise ConfigError(f"setting must be a CirclingSetting or None, got {setting!r}")
         self.setting = setting
         """The randomized setting's ranges (None: the v0 draw)."""
+        check_clearance_reward_distance(clearance_reward_distance)
         self.clearance_reward_distance = clearance_reward_distance
         """d of the ``clearance_margin`` reward term (m; None: no such term), ``EnvConfig.clearance_reward_distance``."""
         self.nominal = Circle(np.array([0.85, 0.0, 0.9]), 0.2, 4.0)

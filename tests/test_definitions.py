@@ -410,8 +410,11 @@ def test_env_weights_the_clearance_margin_term_and_sums_it_into_the_reward() -> 
     plain = gym.make("JS10/ObstacleCircling-v1").unwrapped
     plain.reset(seed=3)
     assert "reward_clearance_margin" not in plain.step(np.zeros(plain.action_space.shape))[4]
-    with pytest.raises(ConfigError, match="clearance_reward_distance"):
-        gym.make("JS10/ObstacleCircling-v1", clearance_reward_distance=0.03)
+    for bad in (0.03, 1.5, -0.1, float("nan"), "0.1", True):
+        with pytest.raises(ConfigError, match="clearance_reward_distance"):
+            gym.make("JS10/ObstacleCircling-v1", clearance_reward_distance=bad)
+        with pytest.raises(ConfigError, match="clearance_reward_distance"):
+            ObstacleCirclingTask(clearance_reward_distance=bad)
     with pytest.raises(ConfigError, match="ObstacleCircling only"):
         gym.make("JS10/FreeMotion-v1", clearance_reward_distance=0.1)
 
