@@ -5,8 +5,10 @@ The command is the ``command`` of the policy's ``.json`` (``js10 train ...``), r
 ``--run-root`` under ``--work`` (and ``--no-progress``); nothing else of it changes. A run started
 from another model (``--init-from``) needs that file as it was: the script refuses one whose SHA-256
 is not the ``initialized_from_sha256`` the ``.json`` records (an older file is in git history). Runs
-take minutes (FreeMotion-v0's 80k steps: about 4 min on 2 cores). The same weights come back only on
-the same machine type and package versions (the ``.json``'s ``versions``).
+take minutes (FreeMotion-v0's 80k steps: about 4 min on 2 cores). The same weights come back only with
+the same code, package versions and machine type: the script prints where the ``.json``'s ``git_commit``
+and ``versions`` differ from today's (a policy trained on an older env, or another MuJoCo, may train to
+other weights from the same command).
 
 Run: python benchmarks/reproduce_shipped.py shipped:FreeMotion-v0/ppo_seed0 [--work /tmp/js10-reproduce]
 """
@@ -46,6 +48,21 @@ def reproduce_command(meta: dict, run_root: Path) -> list[str]:
     return [sys.executable, "-m", "js10_env.cli", *argv[1:], "--run-root", str(run_root), "--no-progress"]
 
 
+def provenance_differences(meta: dict) -> list[str]:
+    """Where the run's recorded code and versions differ from this checkout's and this environment's."""
+    from js10_env.agents.train import _git_commit, _versions
+
+    out = []
+    then, now = meta.get("git_commit"), _git_commit()
+    if then and now and then != now:
+        repo = Path(__file__).resolve().parents[1]
+        changed = subprocess.run(["git", "diff", "--quiet", then, now, "--", "js10_env"], capture_output=True, cwd=repo).returncode
+        out.append(f"git commit {then[:10]} then, {now[:10]} now ({'js10_env differs' if changed else 'js10_env the same'})")
+    recorded, current = meta.get("versions") or {}, _versions()
+    out += [f"{k} {recorded[k]} then, {current.get(k)} now" for k in sorted(recorded) if recorded[k] != current.get(k)]
+    return out
+
+
 def same_weights(shipped: Path, reproduced: Path) -> tuple[bool, list[str]]:
     """Whether every policy tensor is equal to the bit; the names of those that differ."""
     from js10_env.agents.train import load_model
@@ -67,6 +84,8 @@ def main() -> None:
     policy = get_policy(args.policy.removeprefix(PREFIX))
     work = Path(args.work or tempfile.mkdtemp(prefix="js10-reproduce-"))
     argv = reproduce_command(policy.metadata, work)
+    for line in provenance_differences(policy.metadata):
+        print("differs from the recorded run:", line, flush=True)
     print("running:", shlex.join(argv[2:]), flush=True)
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     subprocess.run(argv, check=True, env=env, stdout=subprocess.DEVNULL)
