@@ -167,7 +167,8 @@ ENV_LAWS = {
 """The env's printed-law choices (docs/fidelity.md)."""
 ENV_NAMES |= ENV_LAWS
 ENV_OTHER = {"plant_effects", "plant_ranges", "plant", "osc", "circling_setting", "residual_base", "reward_weights", "observation_extras"}
-"""Options that are no plain number, bool or name (objects, dicts): tested by hand below."""
+ENV_OTHER |= {"clearance_reward_distance"}  # a number or None, ObstacleCircling only
+"""Options that are no plain number, bool or name (objects, dicts), or only for one task: tested by hand below."""
 
 OSC_NUMBERS = {
     "inverse_floor": Num(0.0, open_lo=True, good=(1e-6, 1.0)),  # > 0 with the robust inverse (the default)
@@ -264,6 +265,21 @@ def test_bad_dict_options_are_refused_naming_them(data: st.DataObject) -> None:
         JS10Env(osc={data.draw(IDENTIFIER.filter(lambda t: t not in {f.name for f in fields(OSCConfig)}), label="field"): 1.0})
     with _raises_naming(ConfigError, "plant"):
         JS10Env(plant=data.draw(NOT_A_NAME.filter(lambda v: v is not None and not (isinstance(v, str) and (v == "nominal" or v in OOD_PLANTS))), label="plant"))
+
+
+@settings(PROFILE, max_examples=12)
+@given(data=st.data())
+def test_clearance_reward_distance_is_a_number_in_its_range_for_obstacle_circling_only(data: st.DataObject) -> None:
+    spec = Num(0.03, 1.0, open_lo=True)
+    bad = data.draw(spec.bad().filter(lambda v: v is not None), label="bad")  # None is the default: no term
+    with _raises_naming(ConfigError, "clearance_reward_distance"):
+        JS10Env(task="ObstacleCircling", clearance_reward_distance=bad)
+    good = data.draw(spec.good(), label="good")
+    other = data.draw(st.sampled_from([t for t in TASKS if t != "ObstacleCircling"]), label="task")
+    with _raises_naming(ConfigError, "clearance_reward_distance"):
+        JS10Env(task=other, clearance_reward_distance=good)
+    env = JS10Env(task="ObstacleCircling", clearance_reward_distance=good, reward_weights={"clearance_margin": 2.0})
+    _short_episode(env, seed=data.draw(st.integers(0, 2**31 - 1), label="seed"))
 
 
 @pytest.mark.xfail(strict=True, reason="residual_base's keys are not checked: action_for(**residual_base) raises TypeError (actions.py/config.py)")

@@ -125,6 +125,15 @@ def _shipped_copy(tmp_path: Path, name: str = "shipped:FreeMotion-v0/ppo_seed0",
     return target
 
 
+def _without_identity(path: Path) -> None:
+    """Rewrite the zip at ``path`` without its identity entry (as the files shipped before it existed)."""
+    with zipfile.ZipFile(path) as zf:
+        entries = {n: zf.read(n) for n in zf.namelist() if n != IDENTITY_ENTRY}
+    with zipfile.ZipFile(path, "w") as zf:
+        for name, data in entries.items():
+            zf.writestr(name, data)
+
+
 def test_shipped_copy_passes(tmp_path: Path) -> None:
     info = check_policy_file(_shipped_copy(tmp_path), ENV)
     assert info.env_id == ENV and info.observation_shape == (53,) and info.action_shape == (7,)
@@ -175,7 +184,10 @@ def test_zip_that_is_no_sb3_model_is_refused(tmp_path: Path) -> None:
 
 
 def test_policy_of_another_env_id_is_refused(tmp_path: Path) -> None:
-    path = _shipped_copy(tmp_path)  # its .json says FreeMotion-v0
+    path = _shipped_copy(tmp_path)
+    with pytest.raises(PolicyFileError, match=r"trained on JS10/FreeMotion-v0 \(per its identity entry\), not on JS10/SingularApproach-v0"):
+        check_policy_file(path, "JS10/SingularApproach-v0")  # the entry that js10 train writes into the zip comes first
+    _without_identity(path)  # its .json says FreeMotion-v0
     with pytest.raises(PolicyFileError, match=r"trained on JS10/FreeMotion-v0 \(per its ppo_seed0\.json\), not on JS10/SingularApproach-v0"):
         check_policy_file(path, "JS10/SingularApproach-v0")
     path.with_suffix(".json").unlink()
