@@ -33,29 +33,25 @@ class NullSpaceOff:
     def __init__(self, inner: Any) -> None:
         self.inner = inner
 
-    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
-        action, _ = self.inner.predict(obs, deterministic=deterministic)
+    def predict(self, obs: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        action, state = self.inner.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
         action = np.array(action, dtype=np.float64)
         action[..., NULL_SPACE_ACTIONS] = 0.0
-        return action, None
+        return action, state
 
 
 def run(policy: Any, env: Any, seed: int, episodes: int) -> dict[str, float]:
     """Means of the min clearance, the clearance at reset (mm) and the RMSE (mm); the shares of minima at
     the first policy step and of episodes never closer than at reset."""
+    from js10_env.evaluation import episode_steps
+
     u = env.unwrapped
     clearances, at_reset, rmses, at_first, never_closer = [], [], [], 0, 0
     for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
+        env.reset(seed=seed + i)  # the reset state, which episode_steps' own reset of the same seed repeats
         at_reset.append(1e3 * u.last_clearance)
-        per_step: list[float] = []
-        done = False
-        while not done:
-            action, _ = policy.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            per_step.append(u.last_clearance)
-            done = terminated or truncated
-        metrics = info["episode_metrics"]
+        per_step = [u.last_clearance for _ in episode_steps(env, policy, seed + i)]
+        metrics = u.task.metrics(u)
         clearances.append(metrics["min_clearance_mm"])
         rmses.append(metrics["position_rmse_mm"])
         at_first += int(np.argmin(per_step) == 0)

@@ -496,7 +496,7 @@ class ObstacleCirclingTask(Task):
     def reset_metrics(self) -> None:
         super().reset_metrics()
         self.min_clearance = math.inf
-        self._margin_paid = self._margin_step = 0.0
+        self._margin_step = 0.0
         self.collisions = 0
         self._in_collision = False
 
@@ -508,11 +508,11 @@ class ObstacleCirclingTask(Task):
         self._in_collision = bool(touching[-1])
 
     def policy_update(self, env: object) -> None:
-        self.min_clearance = min(self.min_clearance, env.last_clearance)  # type: ignore[attr-defined]
+        before = self.min_clearance
+        self.min_clearance = min(before, env.last_clearance)  # type: ignore[attr-defined]
         d = self.clearance_reward_distance
         if d is not None:  # the clearance_margin term pays each step's growth of the worst shortfall below d
-            worst = max(0.0, d - self.min_clearance) / d
-            self._margin_step, self._margin_paid = worst - self._margin_paid, worst
+            self._margin_step = max(0.0, d - self.min_clearance) / d - max(0.0, d - before) / d
 
     def task_distance(self, env: object) -> float:
         return env.last_clearance  # type: ignore[attr-defined]  # the env computes it once per env step
