@@ -49,13 +49,11 @@ def _jit_inline(fn: Callable[..., Any]) -> Callable[..., Any]:
     return numba.njit(cache=True, nogil=True, inline="always")(fn) if HAVE_NUMBA else fn
 
 
-@_jit
-def invert(a: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Inverse of a small square matrix by Gauss-Jordan elimination with partial pivoting (as
-    LAPACK's LU in ``np.linalg.inv``); ``ok`` is False if a pivot is zero or not finite."""
-    n = a.shape[0]
-    m = a.copy()
-    inv = np.eye(n)
+@_jit_inline
+def _invert_in_place(m: np.ndarray, inv: np.ndarray) -> bool:
+    """Gauss-Jordan elimination with partial pivoting of ``m`` (destroyed) into ``inv``, which
+    must hold the identity on entry; False if a pivot is zero or not finite (``inv`` partial)."""
+    n = m.shape[0]
     for col in range(n):
         piv = col
         best = abs(m[col, col])
@@ -63,7 +61,7 @@ def invert(a: np.ndarray) -> tuple[np.ndarray, bool]:
             if abs(m[r, col]) > best:
                 best, piv = abs(m[r, col]), r
         if not best > 0.0 or not math.isfinite(best):
-            return inv, False
+            return False
         if piv != col:
             for c in range(n):
                 m[col, c], m[piv, c] = m[piv, c], m[col, c]
@@ -79,7 +77,17 @@ def invert(a: np.ndarray) -> tuple[np.ndarray, bool]:
                     for c in range(n):
                         m[r, c] -= f * m[col, c]
                         inv[r, c] -= f * inv[col, c]
-    return inv, True
+    return True
+
+
+@_jit
+def invert(a: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Inverse of a small square matrix by Gauss-Jordan elimination with partial pivoting (as
+    LAPACK's LU in ``np.linalg.inv``); ``ok`` is False if a pivot is zero or not finite."""
+    m = a.copy()
+    inv = np.eye(a.shape[0])
+    ok = _invert_in_place(m, inv)
+    return inv, ok
 
 
 @_jit
@@ -654,6 +662,36 @@ def translational_inertia(jv: np.ndarray, mass_inv: np.ndarray, floor: float) ->
 
 
 @_jit_inline
+def _translational_inertia_into(jv: np.ndarray, mass_inv: np.ndarray, floor: float, scratch: np.ndarray) -> np.ndarray:
+    """:func:`translational_inertia` (eq. 3.40 for a point) with its intermediates in ``scratch``
+    (3, 9 + n): Lambda^-1 in columns 0-2, the elimination's work in 3-5, Lambda in 6-8, J A^-1 in
+    the rest. The same arithmetic as :func:`task_inverse` of :func:`_task_inertia_inverse`, so the
+    same bits, without an allocation; returns the view of Lambda (overwritten by the next call), or
+    on the rare path below the floor a new array from :func:`floored_inverse`."""
+    n = mass_inv.shape[0]
+    lam_inv, work, lam, jai = scratch[:, 0:3], scratch[:, 3:6], scratch[:, 6:9], scratch[:, 9:]
+    for i in range(3):
+        for j in range(n):
+            acc = 0.0
+            for m in range(n):
+                acc += jv[i, m] * mass_inv[m, j]
+            jai[i, j] = acc
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for m in range(n):
+                acc += jai[i, m] * jv[j, m]
+            lam_inv[i, j] = acc
+            work[i, j] = acc
+            lam[i, j] = 1.0 if i == j else 0.0
+    ok = _invert_in_place(work, lam)
+    trace = lam[0, 0] + lam[1, 1] + lam[2, 2]
+    if ok and 0.0 < trace < 1.0 / floor:
+        return lam
+    return floored_inverse(lam_inv.copy(), floor)
+
+
+@_jit_inline
 def _chain_frames(q: np.ndarray, joint_placements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The joint frames of a serial chain of z-axis revolute joints: rotation (n, 3, 3) and origin
     (n, 3) of oMi = oMi-1 jointPlacement_i Rz(q_i)."""
@@ -662,10 +700,9 @@ def _chain_frames(q: np.ndarray, joint_placements: np.ndarray) -> tuple[np.ndarr
     origin = np.empty((n, 3))
     prev_r = np.eye(3)
     prev_p = np.zeros(3)
+    r0 = np.empty((3, 3))  # frame of joint i before its rotation: prev * jointPlacement
     for i in range(n):
         jp = joint_placements[i]
-        # frame of joint i before its rotation: prev * jointPlacement
-        r0 = np.empty((3, 3))
         for a in range(3):
             origin[i, a] = prev_p[a] + prev_r[a, 0] * jp[0, 3] + prev_r[a, 1] * jp[1, 3] + prev_r[a, 2] * jp[2, 3]
             for b in range(3):
@@ -683,30 +720,30 @@ def _chain_frames(q: np.ndarray, joint_placements: np.ndarray) -> tuple[np.ndarr
 @_jit_inline
 def _segment_closest_point(
     rot: np.ndarray, origin: np.ndarray, j: int, placement: np.ndarray, start: np.ndarray, end: np.ndarray, center: np.ndarray,
-) -> np.ndarray:  # fmt: skip
-    """The point (world, (3,)) of the segment ``start``-``end`` (in the frame ``placement`` of
-    joint ``j``'s body) closest to ``center``: a segment's PSP (eq. 4.5)."""
-    rf = np.empty((3, 3))
-    of = np.empty(3)
+    rf: np.ndarray, point: np.ndarray,
+) -> None:  # fmt: skip
+    """The point (world) of the segment ``start``-``end`` (in the frame ``placement`` of joint
+    ``j``'s body) closest to ``center``, a segment's PSP (eq. 4.5), into ``point`` (3,); ``rf``
+    (3, 3) is scratch. Scalars in place of small arrays: no allocation per segment."""
     for a in range(3):
-        of[a] = origin[j, a] + rot[j, a, 0] * placement[0, 3] + rot[j, a, 1] * placement[1, 3] + rot[j, a, 2] * placement[2, 3]
         for b in range(3):
             rf[a, b] = rot[j, a, 0] * placement[0, b] + rot[j, a, 1] * placement[1, b] + rot[j, a, 2] * placement[2, b]
-    local = np.empty(3)
-    for b in range(3):
-        local[b] = rf[0, b] * (center[0] - of[0]) + rf[1, b] * (center[1] - of[1]) + rf[2, b] * (center[2] - of[2])
-    axis = end - start
-    length_sq = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]
+    of0 = origin[j, 0] + rot[j, 0, 0] * placement[0, 3] + rot[j, 0, 1] * placement[1, 3] + rot[j, 0, 2] * placement[2, 3]
+    of1 = origin[j, 1] + rot[j, 1, 0] * placement[0, 3] + rot[j, 1, 1] * placement[1, 3] + rot[j, 1, 2] * placement[2, 3]
+    of2 = origin[j, 2] + rot[j, 2, 0] * placement[0, 3] + rot[j, 2, 1] * placement[1, 3] + rot[j, 2, 2] * placement[2, 3]
+    c0, c1, c2 = center[0] - of0, center[1] - of1, center[2] - of2
+    ax0, ax1, ax2 = end[0] - start[0], end[1] - start[1], end[2] - start[2]
+    length_sq = ax0 * ax0 + ax1 * ax1 + ax2 * ax2
     u = 0.0
     if length_sq > 0.0:
-        for b in range(3):
-            u += (local[b] - start[b]) * axis[b]
+        u += ((rf[0, 0] * c0 + rf[1, 0] * c1 + rf[2, 0] * c2) - start[0]) * ax0
+        u += ((rf[0, 1] * c0 + rf[1, 1] * c1 + rf[2, 1] * c2) - start[1]) * ax1
+        u += ((rf[0, 2] * c0 + rf[1, 2] * c1 + rf[2, 2] * c2) - start[2]) * ax2
         u = min(max(u / length_sq, 0.0), 1.0)
-    offset = start + u * axis
-    point = np.empty(3)
-    for a in range(3):
-        point[a] = of[a] + rf[a, 0] * offset[0] + rf[a, 1] * offset[1] + rf[a, 2] * offset[2]
-    return point
+    o0, o1, o2 = start[0] + u * ax0, start[1] + u * ax1, start[2] + u * ax2
+    point[0] = of0 + rf[0, 0] * o0 + rf[0, 1] * o1 + rf[0, 2] * o2
+    point[1] = of1 + rf[1, 0] * o0 + rf[1, 1] * o1 + rf[1, 2] * o2
+    point[2] = of2 + rf[2, 0] * o0 + rf[2, 1] * o1 + rf[2, 2] * o2
 
 
 @_jit_inline
@@ -726,13 +763,13 @@ def _point_jacobian(point: np.ndarray, rot: np.ndarray, origin: np.ndarray, j: i
 
 
 @_jit_inline
-def _add_psp_torque(jv: np.ndarray, lam: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
-    """torque += J_i^T Lambda_i F*_psp_i (eq. 4.6), in place."""
-    task_force = np.empty(3)
-    for a in range(3):
-        task_force[a] = lam[a, 0] * force[0] + lam[a, 1] * force[1] + lam[a, 2] * force[2]
+def _add_psp_torque(jv: np.ndarray, lam: np.ndarray, f0: float, f1: float, f2: float, torque: np.ndarray) -> None:
+    """torque += J_i^T Lambda_i F*_psp_i (eq. 4.6), in place; F*_psp_i = (f0, f1, f2)."""
+    t0 = lam[0, 0] * f0 + lam[0, 1] * f1 + lam[0, 2] * f2
+    t1 = lam[1, 0] * f0 + lam[1, 1] * f1 + lam[1, 2] * f2
+    t2 = lam[2, 0] * f0 + lam[2, 1] * f1 + lam[2, 2] * f2
     for k in range(torque.shape[0]):
-        torque[k] += jv[0, k] * task_force[0] + jv[1, k] * task_force[1] + jv[2, k] * task_force[2]
+        torque[k] += jv[0, k] * t0 + jv[1, k] * t1 + jv[2, k] * t2
 
 
 @_jit
@@ -774,11 +811,14 @@ def obstacle_psp_torque(
     worst = math.inf
     fastest = 0.0
     jv = np.empty((3, n))
-    tool_lam = np.empty((3, 3))
+    rf = np.empty((3, 3))
+    point = np.empty(3)
+    scratch = np.empty((3, 9 + n))  # for the PSPs' own Lambda
+    tool_lam = rf  # a placeholder until the tool's Lambda is computed (no allocation)
     have_tool_lam = False
     for g in range(segment_joint.shape[0]):
         j = segment_joint[g]
-        point = _segment_closest_point(rot, origin, j, segment_placements[g], segment_start[g], segment_end[g], center)
+        _segment_closest_point(rot, origin, j, segment_placements[g], segment_start[g], segment_end[g], center, rf, point)
         dx, dy, dz = point[0] - center[0], point[1] - center[1], point[2] - center[2]
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         clearance = dist - obstacle_radius - segment_radius[g]
@@ -795,9 +835,8 @@ def obstacle_psp_torque(
             continue
         f = max(clearance, 1e-3)  # F*_psp = -grad U_o (eq. 4.7)
         magnitude = gain * (1.0 / f - 1.0 / influence) / (f * f)
-        force = np.empty(3)
-        force[0], force[1], force[2] = magnitude * dx / dist, magnitude * dy / dist, magnitude * dz / dist
-        if force[0] == 0.0 and force[1] == 0.0 and force[2] == 0.0:
+        f0, f1, f2 = magnitude * dx / dist, magnitude * dy / dist, magnitude * dz / dist
+        if f0 == 0.0 and f1 == 0.0 and f2 == 0.0:
             continue
         if tool_inertia:  # the printed Lambda(X) as the tool's, the same for every PSP
             if not have_tool_lam:
@@ -805,8 +844,8 @@ def obstacle_psp_torque(
                 have_tool_lam = True
             lam = tool_lam
         else:
-            lam = translational_inertia(jv, mass_inv, floor)
-        _add_psp_torque(jv, lam, force, torque)
+            lam = _translational_inertia_into(jv, mass_inv, floor, scratch)
+        _add_psp_torque(jv, lam, f0, f1, f2, torque)
     return torque, worst, fastest
 
 
