@@ -56,6 +56,8 @@ def ship(run_dir: str | Path, dest: str | Path = DEFAULT_DEST) -> Path:
         "git_commit": config.get("git_commit"),
         "versions": config.get("versions"),
     }
+    if config.get("git_uncommitted"):  # tracked files that differed from git_commit when the run started
+        meta["git_uncommitted"] = config["git_uncommitted"]
     if config.get("initialized_from"):  # the weights it started from (the file may since have been replaced)
         meta["initialized_from"] = _repo_relative(config["initialized_from"])
         meta["initialized_from_sha256"] = config.get("initialized_from_sha256")

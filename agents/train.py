@@ -531,6 +531,18 @@ def _git_commit() -> str | None:
     return res.stdout.strip() or None if res.returncode == 0 else None
 
 
+def _git_uncommitted(repo: Path | None = None) -> list[str] | None:
+    """The tracked files of ``repo`` (default: the one holding this file) that differ from HEAD when
+    the run starts (``git status --porcelain``, untracked files left out): empty when the run's code
+    is ``git_commit``'s; None without git."""
+    cwd = Path(__file__).parent if repo is None else repo
+    try:
+        res = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=cwd, capture_output=True, text=True, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return sorted(line[3:] for line in res.stdout.splitlines() if line.strip()) if res.returncode == 0 else None
+
+
 def _write_yaml(path: Path, data: Mapping[str, Any]) -> None:
     with open(path, "w") as fh:
         yaml.safe_dump(_plain(data), fh, sort_keys=False, default_flow_style=False, width=160)
@@ -915,6 +927,7 @@ def _run_config(request: _Request, plan: _Plan, run_dir: Path, widened: int, tor
         "host": platform.node(),
         "torch_threads": torch_threads,
         "git_commit": _git_commit(),
+        "git_uncommitted": _git_uncommitted(),
         "versions": _versions(),
     }
 

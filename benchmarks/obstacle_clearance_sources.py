@@ -1,11 +1,11 @@
 """Where ObstacleCircling's minimum clearance comes from, per policy: its mean, RMSE, the clearance at
 reset (before any action; the metric takes the clearance after each policy step, so it leaves this out),
 the share of episodes whose minimum falls at the first policy step and the share that never come closer
-than at reset, and (on -v1) the same policy with its ten
+than at reset, and (on -v1 and -v2) the same policy with its ten
 null-space action entries held at 0 (its residual's null-space part off, so the base's null space acts).
 
-Validation seeds (default 2 000 000.., which the bench does not use), nominal and (-v1) randomized plants.
-Default policies: every shipped seed of the id and, on -v1, ``baseline:obstacle-servo`` (the servo
+Validation seeds (default 2 000 000.., which the bench does not use), nominal and (-v1, -v2) randomized plants.
+Default policies: every shipped seed of the id and, on -v1 and -v2, ``baseline:obstacle-servo`` (the servo
 tier: the same base with a zero residual), on -v0 ``baseline:obstacle-on-thesis-literal``. A training
 run folder is a policy too.
 
@@ -69,13 +69,13 @@ def main() -> None:
     from js10_env.shipped import shipped_policies
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--env", default="JS10/ObstacleCircling-v1", choices=["JS10/ObstacleCircling-v0", "JS10/ObstacleCircling-v1"])
+    p.add_argument("--env", default="JS10/ObstacleCircling-v1", choices=["JS10/ObstacleCircling-v0", "JS10/ObstacleCircling-v1", "JS10/ObstacleCircling-v2"])
     p.add_argument("--policy", nargs="+", default=None, help="policy specs (default: the id's shipped seeds and a baseline)")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=2_000_000)
     p.add_argument("--markdown", action="store_true")
     args = p.parse_args()
-    v1 = args.env.endswith("-v1")
+    v1 = not args.env.endswith("-v0")  # -v1 and -v2: the null-space actions and a new plant per episode
     stem = args.env.split("/")[1]
     baseline = "baseline:obstacle-servo" if v1 else "baseline:obstacle-on-thesis-literal"
     specs = args.policy or [f"shipped:{n}" for n in sorted(shipped_policies()) if n.startswith(f"{stem}/")] + [baseline]

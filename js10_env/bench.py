@@ -117,13 +117,13 @@ def bench_jobs(only: Sequence[str] | None = None, policies_dir: Path | None = No
     (variant names with or without ``baseline:``, ``shipped:<Task>-v<N>/<stem>`` with or without
     the prefix, ``<folder>/<stem>`` of a learned policy, or its path). Unknown names raise."""
     from js10_env.baselines import BASELINES, ServoVariant
-    from js10_env.registration import ENV_IDS, V0_IDS, V1_IDS
+    from js10_env.registration import ENV_IDS, RANDOMIZED_IDS, V0_IDS
 
     # the thesis variants on their v0 id, traced; the servo tier runs on the v1 splits only (split_jobs)
     jobs = [BenchJob(v.env_id, f"baseline:{v.name}", v.name, trace=True) for v in BASELINES.values() if not isinstance(v, ServoVariant)]
     found = discover_policies(policies_dir) if learned else []
     jobs += [j for j in found if j.env_id in V0_IDS]
-    jobs += split_jobs([j for j in found if j.env_id in V1_IDS])
+    jobs += split_jobs([j for j in found if j.env_id in RANDOMIZED_IDS])
     order = {e: i for i, e in enumerate(ENV_IDS)}
     jobs.sort(key=lambda j: (order.get(j.env_id, len(order)), not j.spec.startswith("baseline:")))
     if only:
@@ -143,10 +143,10 @@ def split_jobs(learned: Sequence[BenchJob]) -> list[BenchJob]:
     (:func:`~js10_env.evaluation.split_rows`)."""
     from js10_env.evaluation import split_rows
     from js10_env.randomization import SPLITS
-    from js10_env.registration import V1_IDS
+    from js10_env.registration import RANDOMIZED_IDS
 
     jobs = []
-    for env_id in V1_IDS:
+    for env_id in RANDOMIZED_IDS:
         v0 = _v0_id(env_id)
         task = env_id.split("/", 1)[1].rsplit("-", 1)[0]
         specs = [(BEAT_CRITERIA[v0][0], BEAT_CRITERIA[v0][0].split(":", 1)[1], ())]
@@ -450,10 +450,10 @@ def split_verdicts(records: Sequence[EvalResult], against: str = "thesis") -> li
     against the best thesis variant or (``against="servo"``) the servo tier, on the same criteria;
     status as :func:`_row_cells`'s. A task with no comparator of that kind has no rows."""
     from js10_env.randomization import SPLITS
-    from js10_env.registration import V1_IDS
+    from js10_env.registration import RANDOMIZED_IDS
 
     out = []
-    for env_id in V1_IDS:
+    for env_id in RANDOMIZED_IDS:
         base_spec, criteria = _comparator(env_id, against), BEAT_CRITERIA[_v0_id(env_id)][1]
         if base_spec is None:
             continue
@@ -480,24 +480,24 @@ def _verdict_word(ood: bool, status: str, bold_fail: bool) -> str:
 
 _MATRIX_TEXT = {
     "thesis": (
-        "On plants they never saw: the -v1 verdicts per split",
-        "Learned -v1 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
+        "On plants they never saw: the -v1 and -v2 verdicts per split",
+        "Learned -v1 and -v2 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
         "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) and no "
         'early end where it finishes; "not comparable" where the baseline has no value to compare with (it never touches the '
         "workpiece) and nothing else fails. The criteria behind each cell and the score tables per split: `results/results.md`.",
     ),
     "servo": (
-        "What the learning adds: the -v1 policies against the servo alone",
+        "What the learning adds: the -v1 and -v2 policies against the servo alone",
         "The same criteria against the servo tier ({servos}): "
-        "each task's shipped -v1 settings, thesis gains and integral servo included, with the policy's residual at zero. "
+        "each task's shipped -v1 (-v2) settings, thesis gains and integral servo included, with the policy's residual at zero. "
         "Information beside the verdicts above, not a verdict of the issue.",
     ),
 }
 
 
 _VERDICT_TEXT = {
-    "thesis": ("best thesis variant", "On plants they never saw: the -v1 verdicts"),
-    "servo": ("servo alone", "The -v1 policies against the servo alone (information)"),
+    "thesis": ("best thesis variant", "On plants they never saw: the -v1 and -v2 verdicts"),
+    "servo": ("servo alone", "The -v1 and -v2 policies against the servo alone (information)"),
 }
 """results.md's verdict table per comparator: (what the learned policy is compared with, title)."""
 
@@ -507,7 +507,7 @@ def split_matrix_markdown(records: Sequence[EvalResult], against: str = "thesis"
     randomized, each OOD plant); every cell from :func:`split_verdicts` against ``against``
     (results.md has the criteria behind each cell and the score tables)."""
     from js10_env.randomization import OOD_PLANTS
-    from js10_env.registration import V1_IDS
+    from js10_env.registration import RANDOMIZED_IDS
 
     verdicts = split_verdicts(records, against)
     if not any(r.split for r in records):
@@ -515,7 +515,7 @@ def split_matrix_markdown(records: Sequence[EvalResult], against: str = "thesis"
     columns = [("nominal", ""), ("randomized", ""), *(("ood", p) for p in OOD_PLANTS)]
     head = "| task | " + " | ".join(p or s for s, p in columns) + " |\n|---|" + "---|" * len(columns) + "\n"
     lines = []
-    for env_id in V1_IDS:
+    for env_id in RANDOMIZED_IDS:
         if not _has_rows(records, env_id, against):
             continue
         cells = []
@@ -523,12 +523,12 @@ def split_matrix_markdown(records: Sequence[EvalResult], against: str = "thesis"
             found = [status for e, s, p, _, status in verdicts if (e, s, p) == (env_id, split, plant)]
             cells.append("—" if not found else _verdict_word(split == "ood", found[0], bold_fail=split == "ood"))
         if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
-            cells = ["no learned -v1 policy"] + [""] * (len(columns) - 1)
+            cells = ["no learned policy"] + [""] * (len(columns) - 1)
         lines.append(f"| {env_id} | " + " | ".join(cells) + " |")
     if not lines:
         return ""
     title, note = _MATRIX_TEXT[against]
-    servos = ", ".join(f"`{spec}`" for spec in dict.fromkeys(_servo_spec(e) for e in V1_IDS) if spec is not None)
+    servos = ", ".join(f"`{spec}`" for spec in dict.fromkeys(_servo_spec(e) for e in RANDOMIZED_IDS) if spec is not None)
     return f"#### {title}\n\n" + note.format(servos=servos) + "\n\n" + head + "\n".join(lines) + "\n"
 
 
@@ -537,15 +537,15 @@ def split_verdict_markdown(records: Sequence[EvalResult], against: str = "thesis
     beat the best thesis variant, or the servo tier (``against``) (nominal, randomized: the v0
     criteria) or stay no worse than it (ood)? The rows of :func:`split_verdicts`; a task without a
     learned v1 policy says so."""
-    from js10_env.registration import V1_IDS
+    from js10_env.registration import RANDOMIZED_IDS
 
     verdicts = split_verdicts(records, against)
     lines: list[str] = []
-    for env_id in V1_IDS:
+    for env_id in RANDOMIZED_IDS:
         if not _has_rows(records, env_id, against):
             continue
         if not any(r.env_id == env_id and not r.policy.startswith("baseline:") for r in records):
-            lines.append(f"| {env_id} | all | no learned -v1 policy shipped | **not shown** |")
+            lines.append(f"| {env_id} | all | no learned policy shipped | **not shown** |")
             continue
         for e, split, plant, text, status in verdicts:
             if e != env_id:

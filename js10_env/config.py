@@ -181,7 +181,8 @@ class EnvConfig:
     damped by the OSC's null-space dissipation; in (0, 1e4]."""
     circling_setting: Any = None
     """ObstacleCircling's randomized setting: None or ``"v0"`` (the v0 ranges, drawn as
-    ``-v0`` draws them), ``"v1"`` (the feasible ranges of ``-v1``, :data:`~js10_env.tasks.CIRCLING_V1`)
+    ``-v0`` draws them), ``"v1"`` (the feasible ranges of ``-v1``, :data:`~js10_env.tasks.CIRCLING_V1`),
+    ``"v2"`` (those ranges with the start drawn at -60..-30 deg on the circle, :data:`~js10_env.tasks.CIRCLING_V2`)
     or a :class:`~js10_env.tasks.CirclingSetting`."""
     impact_detect_force: float = 10.0
     """Measured F/T normal force (N) that detects the impact and switches on the after-impact

@@ -387,6 +387,10 @@ class CirclingSetting:
     """Lowest obstacle centre minus circle centre (m), per axis."""
     obstacle_high: tuple[float, float, float] = (0.01, 0.18, -0.30)
     """Highest obstacle centre minus circle centre (m), per axis, >= ``obstacle_low``."""
+    start_angle: tuple[float, float] | None = None
+    """(min, max) of the angle (deg, within [-360, 360]) on the circle where the tool starts, drawn
+    last; None: 0, the thesis's start, with no draw (``-v1``). ``-v2`` starts at -60..-30 deg, so
+    that the forearm's closest approach to the sphere is the sweep, not the start (docs/obstacle.md)."""
 
     def __post_init__(self) -> None:
         _triple("circle_center", self.circle_center, 0.0, 0.1)
@@ -396,6 +400,8 @@ class CirclingSetting:
         _triple("obstacle_high", self.obstacle_high, -0.5, 0.5)
         if any(lo > hi for lo, hi in zip(self.obstacle_low, self.obstacle_high, strict=True)):
             raise ConfigError(f"obstacle_low must be <= obstacle_high per axis, got {self.obstacle_low!r} and {self.obstacle_high!r}")
+        if self.start_angle is not None:
+            _pair("start_angle", self.start_angle, -360.0, 360.0)
 
 
 def _is_number(v: object) -> bool:
@@ -415,18 +421,24 @@ def _pair(name: str, value: object, low: float, high: float) -> None:
 
 CIRCLING_V1 = CirclingSetting()
 """The ``-v1`` setting (docs/obstacle.md gives the measurement behind each range)."""
+CIRCLING_V2 = CirclingSetting(start_angle=(-60.0, -30.0))
+"""The ``-v2`` setting: ``-v1``'s ranges, and the start drawn at -60..-30 deg on the circle, where no
+controller is closest to the sphere at the start (docs/obstacle.md)."""
 
 
 def circling_setting(value: object) -> CirclingSetting | None:
     """``EnvConfig.circling_setting`` resolved: None for the v0 draw (None or ``"v0"``), the
-    :data:`CIRCLING_V1` setting for ``"v1"``, or the :class:`CirclingSetting` given."""
+    :data:`CIRCLING_V1` setting for ``"v1"``, :data:`CIRCLING_V2` for ``"v2"``, or the
+    :class:`CirclingSetting` given."""
     if value is None or value == "v0":
         return None
     if value == "v1":
         return CIRCLING_V1
+    if value == "v2":
+        return CIRCLING_V2
     if isinstance(value, CirclingSetting):
         return value
-    raise ConfigError(f"circling_setting must be None, 'v0', 'v1' or a CirclingSetting, got {value!r}")
+    raise ConfigError(f"circling_setting must be None, 'v0', 'v1', 'v2' or a CirclingSetting, got {value!r}")
 
 
 def check_clearance_reward_distance(value: object) -> None:
@@ -483,9 +495,10 @@ class ObstacleCirclingTask(Task):
         center = n.center + rng.uniform(-1.0, 1.0, 3) * np.asarray(setting.circle_center)
         radius = n.radius * rng.uniform(*setting.circle_radius_scale)
         period = n.period * rng.uniform(*setting.circle_period_scale)
-        self.circle = Circle(center, radius, period)
         low, high = np.asarray(setting.obstacle_low), np.asarray(setting.obstacle_high)
         self.obstacle = SphereObstacle(tuple(center + low + rng.uniform(0.0, 1.0, 3) * (high - low)), self.nominal_obstacle.radius)
+        start = 0.0 if setting.start_angle is None else math.radians(rng.uniform(*setting.start_angle))
+        self.circle = Circle(center, radius, period, start_angle=start)
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.circle.at(t)

@@ -385,3 +385,25 @@ def test_a_run_folder_is_evaluated_with_the_env_kwargs_it_was_trained_with(tmp_p
     assert resolve_policy(str(lone), None).env_kwargs == trained
     with pytest.raises(ConfigError, match="was trained on JS10/FreeMotion-v1"):
         resolve_policy(str(run_dir), "JS10/FreeMotion-v0")
+
+
+def test_a_run_records_the_tracked_files_that_differ_from_its_commit(tmp_path: Path) -> None:
+    """``git_uncommitted`` (config.yml, and a shipped policy's .json): the tracked files changed
+    since HEAD, untracked ones left out; empty on a clean tree, None outside a repository."""
+    import subprocess
+
+    def git(*args: str) -> None:
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "b.py").write_text("y = 1\n")
+    git("add", "a.py", "b.py")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    assert train_mod._git_uncommitted(tmp_path) == []
+    (tmp_path / "b.py").write_text("y = 2\n")
+    (tmp_path / "new.py").write_text("z = 0\n")  # untracked: not listed
+    assert train_mod._git_uncommitted(tmp_path) == ["b.py"]
+    outside = tmp_path.parent / f"{tmp_path.name}_no_repository"
+    outside.mkdir()
+    assert train_mod._git_uncommitted(outside) is None

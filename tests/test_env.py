@@ -22,12 +22,13 @@ CASES = [
     ("JS10/SingularApproach-v1", {}),
     ("JS10/ObstacleCircling-v1", {}),
     ("JS10/Polishing-v1", {}),
+    ("JS10/ObstacleCircling-v2", {}),
 ]
 
 
 def test_ids_are_registered() -> None:
     tasks = ("FreeMotion", "SingularApproach", "ObstacleCircling", "Polishing")
-    assert list(js10_env.ENV_IDS) == [f"JS10/{n}-{v}" for v in ("v0", "v1") for n in tasks]
+    assert list(js10_env.ENV_IDS) == [f"JS10/{n}-{v}" for v in ("v0", "v1") for n in tasks] + ["JS10/ObstacleCircling-v2"]
     for env_id in js10_env.ENV_IDS:
         env = gym.make(env_id)
         assert env.spec.max_episode_steps == env.unwrapped.max_steps

@@ -328,7 +328,7 @@ def test_bench_one_variant(tmp_path: Path) -> None:
     md = (out / "results.md").read_text()
     summary = (out / "summary.md").read_text()
     assert f"`baseline:{VARIANT}`" in md and "split `ood`" in md and "@ heavy_payload" in md
-    assert "no learned -v1 policy shipped" in md and "| JS10/SingularApproach-v1 | no learned -v1 policy |" in summary
+    assert "no learned policy shipped" in md and "| JS10/SingularApproach-v1 | no learned policy |" in summary
     assert summary.strip() in readme.read_text() and readme.read_text().startswith("top\n") and readme.read_text().endswith("bottom\n")
     trace = np.load(out / "traces" / f"{VARIANT}.npz")
     assert trace["q"].shape[1] == 6 and trace["time"].shape[0] == trace["q"].shape[0]
@@ -475,8 +475,9 @@ def test_the_servo_tier_gets_split_rows_and_its_own_matrix() -> None:
     jobs = split_jobs([BenchJob("JS10/FreeMotion-v1", "shipped:FreeMotion-v1/ppo_seed0", "FreeMotion-v1/ppo_seed0")])
     servo_rows = [j for j in jobs if j.spec == "baseline:freemotion-servo"]
     assert len(servo_rows) == sum(len(split_rows(s, "FreeMotion")) for s in ("nominal", "randomized", "ood"))
-    for spec, env_id in (("baseline:obstacle-servo", "JS10/ObstacleCircling-v1"), ("baseline:polishing-force-servo", "JS10/Polishing-v1")):
-        assert {j.env_id for j in jobs if j.spec == spec} == {env_id}
+    servo_ids = {"baseline:obstacle-servo": {"JS10/ObstacleCircling-v1", "JS10/ObstacleCircling-v2"}, "baseline:polishing-force-servo": {"JS10/Polishing-v1"}}
+    for spec, env_ids in servo_ids.items():
+        assert {j.env_id for j in jobs if j.spec == spec} == env_ids
     assert not any(j.env_id == "JS10/SingularApproach-v1" and "servo" in j.spec for j in jobs)
     assert not any("servo" in j.spec and (j.trace or not j.split) for j in bench_jobs(learned=False))
 

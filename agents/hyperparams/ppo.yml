@@ -146,7 +146,7 @@ JS10/SingularApproach-v1:
 # off for a residual <= 0, the whole 0-25 1/s^2 for residuals 0..1, so a fresh policy, whose mean
 # residual is ~0, starts at the baseline). All of them act in the null space of the tool's position
 # task (docs/obstacle.md).
-JS10/ObstacleCircling-v1:
+JS10/ObstacleCircling-v1: &ppo-obstacle-v1
   <<: *ppo-obstacle
   # Since 2026-12-16 (the best thesis variant is obstacle-on-thesis-psps): the segment PSPs with k_o 4e-2
   # and the joint-limit potential at 400 (84 mm clearance at 0.72 mm RMSE on the training-eval seeds
@@ -179,6 +179,11 @@ JS10/ObstacleCircling-v1:
     offset_servo_gain: 30.0
     observation_reference_time: measurement
     observation_extras: [position_error_mm, position_error_integral, set_point_offset_mm, previous_action]
+
+# ObstacleCircling-v2 is -v1 with the tool starting at -60..-30 deg on the circle, so that the closest approach to
+# the sphere is the sweep (docs/obstacle.md): the same spaces, the same base and residual scales.
+JS10/ObstacleCircling-v2:
+  <<: *ppo-obstacle-v1
 
 # Since 2026-12-19: fine-tuned from the -v0 policies (js10 train ... --init-from agents/policies/Polishing/ppo_seed<S>.zip,
 # seed S from -v0 seed S), 150k steps, rollouts of 8192 samples (n_steps 4096 x 2 envs), batch 256, 5 epochs and the
