@@ -1,0 +1,66 @@
+"""What one call of the obstacle potential's kernel costs (``kernels.obstacle_psp_torque``, eq. 4.5-4.7,
+run at every physics step of ObstacleCircling): microseconds per call from Python, and, with
+``NUMBA_NRT_STATS=1`` in the environment (and a fresh ``NUMBA_CACHE_DIR``, since the statistics are
+compiled in), numba's heap allocations per call.
+
+Two readings of the potential on ObstacleCircling-v1's state after 10 zero-action steps of seed
+2 000 000: the default (the 11 segment PSPs, each with its own Lambda_i) and the shipped policies'
+(the thesis's 5 PSPs with the tool's Lambda(X), k_o 4, 0.6 m).
+For a before/after, run it once per checkout: ``PYTHONPATH=<checkout> python benchmarks/psp_kernel_cost.py``.
+
+Run: NUMBA_NRT_STATS=1 NUMBA_CACHE_DIR=$(mktemp -d) python benchmarks/psp_kernel_cost.py [--calls 20000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+READINGS = {
+    "segment PSPs, own Lambda_i (default)": {},
+    "thesis PSPs, the tool's Lambda (shipped)": {"obstacle_points": "thesis", "obstacle_inertia": "tool", "obstacle_gain": 4.0, "obstacle_influence": 0.6},
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    import gymnasium as gym
+    from numba.core.runtime import rtsys
+
+    import js10_env
+    from js10_env.control.kernels import obstacle_psp_torque
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--calls", type=int, default=20000)
+    args = parser.parse_args(argv)
+    counting = os.environ.get("NUMBA_NRT_STATS") == "1"
+    print(f"js10_env from {os.path.dirname(js10_env.__file__)}")
+    for label, kwargs in READINGS.items():
+        env = gym.make("JS10/ObstacleCircling-v1", **kwargs).unwrapped
+        env.reset(seed=2_000_000)
+        for _ in range(10):
+            env.step(np.zeros(env.action_space.shape))
+        p, s = env.obstacle_potential, env.state
+        joints, seg_joint, seg_place, starts, ends, radii = p.kernel_args
+        call_args = (
+            s.q, s.qd, joints, seg_joint, seg_place, starts, ends, radii, p.center, p.obstacle.radius, p.gain, p.influence, 1e-3,
+            s.mass_matrix_inv, True, s.jacobian, p.tool_inertia,
+        )  # fmt: skip
+        obstacle_psp_torque(*call_args)
+        before = rtsys.get_allocation_stats().alloc
+        obstacle_psp_torque(*call_args)
+        allocations = rtsys.get_allocation_stats().alloc - before
+        start = time.perf_counter()
+        for _ in range(args.calls):
+            obstacle_psp_torque(*call_args)
+        per_call = (time.perf_counter() - start) / args.calls * 1e6
+        counted = f"{allocations} allocations per call" if counting else "allocations not counted (set NUMBA_NRT_STATS=1)"
+        print(f"{label}: {len(seg_joint)} PSPs, {per_call:.2f} us per call, {counted}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
