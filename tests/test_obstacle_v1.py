@@ -117,7 +117,7 @@ def test_options_are_validated_naming_the_argument() -> None:
         ({"task": "ObstacleCircling", "joint_limit_gain_reference": 0.0}, "joint_limit_gain_reference"),
         ({"task": "ObstacleCircling", "max_posture_offset": 4.0}, "max_posture_offset"),
         ({"task": "ObstacleCircling", "posture_gain_max": -1.0}, "posture_gain_max"),
-        ({"task": "ObstacleCircling", "circling_setting": "v2"}, "circling_setting"),
+        ({"task": "ObstacleCircling", "circling_setting": "v3"}, "circling_setting"),
         ({"task": "Polishing", "circling_setting": "v1"}, "circling_setting"),
     ):
         with pytest.raises(ConfigError, match=name):
