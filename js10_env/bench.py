@@ -773,7 +773,9 @@ def rewrite_markdown(out: str | Path, command: str, readme: str | Path | None = 
     out = Path(out)
     records = load_records(out / "results.json")
     thesis = load_records(out / "thesis_setting.json") if (out / "thesis_setting.json").is_file() else []
-    figures = sorted(out.glob("fig*.png")) + sorted(out.glob("primary_metrics.png"))
+    from js10_env.plots import FIGURE_FILES
+
+    figures = [out / name for name in FIGURE_FILES if (out / name).is_file()]  # in the order a full run draws them
     write_markdown(out, records, thesis, figures, command, readme)
 
 

@@ -356,6 +356,11 @@ def fig_primary_bars(records: Sequence[EvalResult], out: Path, log: Log = print)
 
 FIGURES: tuple[Callable[..., Path | None], ...] = (fig_freemotion_3dof, fig_freemotion_3_vs_6, fig_singular, fig_obstacle, fig_polishing, fig_impact)
 """Trace figures, each ``fn(traces, out, log)``."""
+FIGURE_FILES: tuple[str, ...] = (
+    "fig5.2-5.5_freemotion_3dof.png", "fig5.7_freemotion_3_vs_6_axes.png", "fig5.8-5.14_singular_approach.png",
+    "fig5.15-5.16_obstacle_circling.png", "fig5.20-5.23_polishing.png", "fig5.17-5.19_impact.png", "primary_metrics.png",
+)  # fmt: skip
+"""The PNGs :func:`draw_figures` writes, in its order (``js10 bench --rewrite`` lists them so)."""
 
 
 def draw_figures(traces: Mapping[str, Trace], records: Sequence[EvalResult], out: str | Path, log: Log = print) -> list[Path]:

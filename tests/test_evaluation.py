@@ -270,13 +270,13 @@ FIGURE_VARIANTS = [
 
 
 def test_plots_from_synthetic_traces(tmp_path: Path) -> None:
-    from js10_env.plots import draw_figures, load_trace, make_all_figures, save_trace
+    from js10_env.plots import FIGURE_FILES, draw_figures, load_trace, make_all_figures, save_trace
 
     traces = {n: synthetic_trace(n) for n in FIGURE_VARIANTS}
     recs = [_record(e, f"baseline:{i}", {m: [1.0, 2.0] for m in PRIMARY_METRICS[e]}) for i, e in enumerate(PRIMARY_METRICS)]
     messages: list[str] = []
     paths = draw_figures(traces, recs, tmp_path / "figs", log=messages.append)
-    assert len(paths) == 7
+    assert tuple(p.name for p in paths) == FIGURE_FILES  # the order js10 bench --rewrite lists them in
     for p in paths:
         assert p.suffix == ".png" and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # saved traces redraw the same figures; missing ones are skipped with a message
