@@ -522,25 +522,28 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _git_commit() -> str | None:
-    """HEAD of the repository holding this file (read-only ``git rev-parse``), if any."""
+def _git(args: list[str], repo: Path | None = None) -> str | None:
+    """The output of the read-only ``git <args>`` in ``repo`` (default: the repository holding this
+    file); None without git or outside a repository."""
     try:
-        res = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=5, check=False)
+        res = subprocess.run(["git", *args], cwd=Path(__file__).parent if repo is None else repo, capture_output=True, text=True, timeout=5, check=False)
     except (OSError, subprocess.SubprocessError):
         return None
-    return res.stdout.strip() or None if res.returncode == 0 else None
+    return res.stdout if res.returncode == 0 else None
+
+
+def _git_commit() -> str | None:
+    """HEAD of the repository holding this file (``git rev-parse``), if any."""
+    out = _git(["rev-parse", "HEAD"])
+    return (out or "").strip() or None
 
 
 def _git_uncommitted(repo: Path | None = None) -> list[str] | None:
     """The tracked files of ``repo`` (default: the one holding this file) that differ from HEAD when
     the run starts (``git status --porcelain``, untracked files left out): empty when the run's code
     is ``git_commit``'s; None without git."""
-    cwd = Path(__file__).parent if repo is None else repo
-    try:
-        res = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=cwd, capture_output=True, text=True, timeout=5, check=False)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return sorted(line[3:] for line in res.stdout.splitlines() if line.strip()) if res.returncode == 0 else None
+    out = _git(["status", "--porcelain", "--untracked-files=no"], repo)
+    return None if out is None else sorted(line[3:] for line in out.splitlines() if line.strip())
 
 
 def _write_yaml(path: Path, data: Mapping[str, Any]) -> None:

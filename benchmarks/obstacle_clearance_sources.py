@@ -75,17 +75,17 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=2_000_000)
     p.add_argument("--markdown", action="store_true")
     args = p.parse_args()
-    v1 = not args.env.endswith("-v0")  # -v1 and -v2: the null-space actions and a new plant per episode
+    null_space = not args.env.endswith("-v0")  # -v1 and -v2: the null-space actions and a new plant per episode
     stem = args.env.split("/")[1]
-    baseline = "baseline:obstacle-servo" if v1 else "baseline:obstacle-on-thesis-literal"
+    baseline = "baseline:obstacle-servo" if null_space else "baseline:obstacle-on-thesis-literal"
     specs = args.policy or [f"shipped:{n}" for n in sorted(shipped_policies()) if n.startswith(f"{stem}/")] + [baseline]
     rows = []
-    for plant, randomized in (("nominal", False), ("randomized", True))[: 2 if v1 else 1]:  # -v0 has one plant
+    for plant, randomized in (("nominal", False), ("randomized", True))[: 2 if null_space else 1]:  # -v0 has one plant
         for spec in specs:
             resolved = resolve_policy(spec, args.env)
             env = gym.make(args.env, **{**resolved.env_kwargs, "plant_randomization": randomized})
             policy = resolved.factory(env)
-            masked = v1 and not spec.startswith("baseline:")
+            masked = null_space and not spec.startswith("baseline:")
             variants = [("as trained", policy)] + ([("null space off", NullSpaceOff(policy))] if masked else [])
             for label, pol in variants:
                 r = run(pol, env, args.seed, args.episodes)

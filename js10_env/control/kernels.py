@@ -188,15 +188,29 @@ def floored_inverse(lambda_inv: np.ndarray, floor: float) -> np.ndarray:
     return lam
 
 
+@_jit_inline
+def _exact_inverse_into(lambda_inv: np.ndarray, floor: float, work: np.ndarray, lam: np.ndarray) -> bool:
+    """Lambda = (Lambda^-1)^-1 by :func:`_invert_in_place` into ``lam`` (``work``: scratch of the same
+    shape); True while its trace shows every eigenvalue of Lambda^-1 at or above ``floor``."""
+    k = lambda_inv.shape[0]
+    for i in range(k):
+        for j in range(k):
+            work[i, j] = lambda_inv[i, j]
+            lam[i, j] = 1.0 if i == j else 0.0
+    ok = _invert_in_place(work, lam)
+    trace = 0.0
+    for i in range(k):
+        trace += lam[i, i]
+    return ok and 0.0 < trace < 1.0 / floor
+
+
 @_jit
 def task_inverse(lambda_inv: np.ndarray, floor: float) -> tuple[np.ndarray, bool]:
     """Lambda from Lambda^-1: the exact inverse while its trace shows every eigenvalue of
     Lambda^-1 at or above ``floor``, else :func:`floored_inverse`; ``regular`` says which."""
-    lam, ok = invert(lambda_inv)
-    trace = 0.0
-    for i in range(lam.shape[0]):
-        trace += lam[i, i]
-    if ok and 0.0 < trace < 1.0 / floor:
+    k = lambda_inv.shape[0]
+    lam = np.empty((k, k))
+    if _exact_inverse_into(lambda_inv, floor, np.empty((k, k)), lam):
         return lam, True
     return floored_inverse(lambda_inv, floor), False
 
@@ -316,23 +330,30 @@ def _task_error(position: np.ndarray, rotation: np.ndarray, target_position: np.
 
 
 @_jit_inline
-def _task_inertia_inverse(jac: np.ndarray, mass_inv: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """J A^-1 (k, n) and Lambda^-1 = J A^-1 J^T (k, k) of the k leading task rows (eq. 3.40)."""
+def _task_inertia_inverse_into(jac: np.ndarray, mass_inv: np.ndarray, k: int, jai: np.ndarray, lam_inv: np.ndarray) -> None:
+    """J A^-1 into ``jai`` (k, n) and Lambda^-1 = J A^-1 J^T into ``lam_inv`` (k, k), of the k
+    leading task rows (eq. 3.40)."""
     n = mass_inv.shape[0]
-    jai = np.empty((k, n))
     for i in range(k):
         for j in range(n):
             acc = 0.0
             for m in range(n):
                 acc += jac[i, m] * mass_inv[m, j]
             jai[i, j] = acc
-    lam_inv = np.empty((k, k))
     for i in range(k):
         for j in range(k):
             acc = 0.0
             for m in range(n):
                 acc += jai[i, m] * jac[j, m]
             lam_inv[i, j] = acc
+
+
+@_jit_inline
+def _task_inertia_inverse(jac: np.ndarray, mass_inv: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """J A^-1 (k, n) and Lambda^-1 = J A^-1 J^T (k, k) of the k leading task rows (eq. 3.40)."""
+    jai = np.empty((k, mass_inv.shape[0]))
+    lam_inv = np.empty((k, k))
+    _task_inertia_inverse_into(jac, mass_inv, k, jai, lam_inv)
     return jai, lam_inv
 
 
@@ -664,29 +685,13 @@ def translational_inertia(jv: np.ndarray, mass_inv: np.ndarray, floor: float) ->
 @_jit_inline
 def _translational_inertia_into(jv: np.ndarray, mass_inv: np.ndarray, floor: float, scratch: np.ndarray) -> np.ndarray:
     """:func:`translational_inertia` (eq. 3.40 for a point) with its intermediates in ``scratch``
-    (3, 9 + n): Lambda^-1 in columns 0-2, the elimination's work in 3-5, Lambda in 6-8, J A^-1 in
-    the rest. The same arithmetic as :func:`task_inverse` of :func:`_task_inertia_inverse`, so the
-    same bits, without an allocation; returns the view of Lambda (overwritten by the next call), or
-    on the rare path below the floor a new array from :func:`floored_inverse`."""
-    n = mass_inv.shape[0]
+    (3, 9 + n): Lambda^-1 in columns 0-2, the elimination's work in 3-5, Lambda in 6-8, J A^-1 in the
+    rest; the same functions, so the same bits, without an allocation. Returns the view of Lambda
+    (overwritten by the next call), or on the rare path below the floor a new array from
+    :func:`floored_inverse`."""
     lam_inv, work, lam, jai = scratch[:, 0:3], scratch[:, 3:6], scratch[:, 6:9], scratch[:, 9:]
-    for i in range(3):
-        for j in range(n):
-            acc = 0.0
-            for m in range(n):
-                acc += jv[i, m] * mass_inv[m, j]
-            jai[i, j] = acc
-    for i in range(3):
-        for j in range(3):
-            acc = 0.0
-            for m in range(n):
-                acc += jai[i, m] * jv[j, m]
-            lam_inv[i, j] = acc
-            work[i, j] = acc
-            lam[i, j] = 1.0 if i == j else 0.0
-    ok = _invert_in_place(work, lam)
-    trace = lam[0, 0] + lam[1, 1] + lam[2, 2]
-    if ok and 0.0 < trace < 1.0 / floor:
+    _task_inertia_inverse_into(jv, mass_inv, 3, jai, lam_inv)
+    if _exact_inverse_into(lam_inv, floor, work, lam):
         return lam
     return floored_inverse(lam_inv.copy(), floor)
 
