@@ -18,7 +18,9 @@ import numpy as np
 def elementwise(function: Callable[[float], float], x: np.ndarray) -> np.ndarray:
     """``function`` (a :mod:`math` function) of every element of ``x``, as a float64 array of ``x``'s shape."""
     a = np.asarray(x, dtype=np.float64)
-    return np.fromiter((function(v) for v in a.ravel().tolist()), dtype=np.float64, count=a.size).reshape(a.shape)
+    if a.ndim == 1:  # the env's per-step case: a list, without the generator and the reshape (a third of the cost)
+        return np.array([function(v) for v in a.tolist()], dtype=np.float64)
+    return np.array([function(v) for v in a.ravel().tolist()], dtype=np.float64).reshape(a.shape)
 
 
 def exp(x: np.ndarray) -> np.ndarray:

@@ -39,12 +39,12 @@ import gymnasium as gym
 import numpy as np
 import pinocchio as pin
 
-from js10_env import _libm
 from js10_env.config import EnvConfig
 from js10_env.control.osc import ForceTarget
 from js10_env.errors import ConfigError, InputError
 
 _EYE3 = np.eye(3)  # the Polishing force target's task frame (never written)
+_PRESS_AXES = (False, False, True)  # its force-controlled axis: z
 N_NULL_SPACE = 10
 """Null-space dimensions: log k_o, log f(X_o), log joint-limit gain, 6 posture offsets, posture gain."""
 FORCE_SERVO_CONTACT_GAP = 0.0005
@@ -278,6 +278,14 @@ class ActionCodec:
             raise InputError(f"action must have shape {self.space.shape}, got {a.shape}")
         if not np.isfinite(a).all():
             raise InputError(f"action must be finite, got {a}")
+        return self._clip(a)
+
+    def prepare_batch(self, actions: np.ndarray) -> np.ndarray:
+        """:meth:`prepare` of every row of ``actions`` (n, action dims), float64 and finite as the
+        caller checked (the native vector env's whole batch): the same values row by row."""
+        return self._clip(actions)
+
+    def _clip(self, a: np.ndarray) -> np.ndarray:
         a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's values, at a third of its overhead
         if self.residual_action is not None:
             a = np.clip(self.residual_action + self.residual_scale * a, -1.0, 1.0)
@@ -291,7 +299,7 @@ class ActionCodec:
         command.force_offset = command.kd_approach = command.kd_contact = command.force_servo = 0.0
         command.threshold = self.approach_threshold
         if self.polishing:
-            command.force_target = ForceTarget(np.eye(3), (False, False, True), np.array([0.0, 0.0, task.force_setpoint, 0.0, 0.0, 0.0]))
+            command.force_target = ForceTarget(_EYE3, _PRESS_AXES, np.array([0.0, 0.0, task.force_setpoint, 0.0, 0.0, 0.0]))
         command.obstacle_gain, command.obstacle_influence = self.obstacle_gain, self.obstacle_influence
         command.joint_limit_gain = self.joint_limit_gain
         command.posture_offsets = np.zeros(6)
@@ -318,12 +326,14 @@ class ActionCodec:
         command.target_rotation = pin.exp3(rotation_offset) @ task.rotation if rotation_offset.any() else task.rotation
         if self.variable:
             lo, hi = self.log_k
+            span = hi - lo
             kp = self.nominal_kp.copy()
-            kp[axes] = _libm.exp(lo + (a[k : 2 * k] + 1.0) * 0.5 * (hi - lo))
+            # element by element through the C library (see js10_env._libm), numpy's order of operations
+            kp[axes] = [math.exp(lo + (v + 1.0) * 0.5 * span) for v in a[k : 2 * k].tolist()]
             zlo, zhi = self.zeta_range
-            zeta = zlo + (a[2 * k] + 1.0) * 0.5 * (zhi - zlo)
-            # within the bounds by construction (a is finite and clipped to [-1, 1])
-            self.controller.set_gains(kp, np.full(6, zeta), check=False)
+            zeta = zlo + (float(a[2 * k]) + 1.0) * 0.5 * (zhi - zlo)
+            # within the bounds by construction (a is finite and clipped to [-1, 1]); one ratio for every axis
+            self.controller.set_gains(kp, zeta, check=False)
             if self.polishing:
                 command.force_offset = float(a[2 * k + 1]) * self.max_force_offset
                 command.kd_approach = (float(a[2 * k + 2]) + 1.0) * 0.5 * self.kd_max
@@ -337,7 +347,7 @@ class ActionCodec:
                     held = command.force_servo - self.force_servo_step * force_error
                     command.force_servo = min(max(held, -self.max_force_offset), self.max_force_offset)
                 fz += command.force_servo
-            command.force_target = ForceTarget(_EYE3, (False, False, True), np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
+            command.force_target = ForceTarget.unchecked(_EYE3, _PRESS_AXES, np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
         if self.null_space:
             j = self.null_start
             # exp(0) is exactly 1: action 0 gives the constructor's gains to the bit

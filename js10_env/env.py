@@ -196,7 +196,14 @@ class JS10Env(gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.physics.state is None:
             raise RuntimeError("call reset() before step()")
-        prepared = self.actions.prepare(action)
+        return self.step_prepared(self.actions.prepare(action))
+
+    def step_prepared(self, prepared: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """:meth:`step` with an action already through :meth:`ActionCodec.prepare
+        <js10_env.actions.ActionCodec.prepare>` (or its batch form, which the native vector env
+        applies to all its arms at once): float64 of the action's shape, finite, clipped."""
+        if self.physics.state is None:
+            raise RuntimeError("call reset() before step()")
         servo_error = self._last_obs[_OBS_ERROR] * 0.1 if self.actions.servo_step > 0.0 else None  # dm -> m
         self.actions.decode(prepared, self.command, servo_error, self._force_servo_error())
         task = self.task

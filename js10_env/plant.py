@@ -85,6 +85,8 @@ class Plant:
         self._neg_torque_limit = -self.torque_limit
         self.surface_friction = surface_friction
         self._sensor_bit = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        self._options = self.model.opt
+        """``model.opt``, held: each ``model.opt`` builds a new wrapper (0.5 µs)."""
         self.sensors_every_step = sensors_every_step
         if not sensors_every_step:
             self.model.opt.disableflags |= self._sensor_bit
@@ -318,9 +320,9 @@ class Plant:
         """Compute the F/T sensor, also when it is skipped in ``mj_step``: with ``forward`` at the
         present (qpos, qvel) through ``mj_forward``; otherwise from the derived quantities already
         in ``data`` (right after an ``mj_forward`` or ``mj_inverse``)."""
-        m, d = self.model, self.data
-        flags = int(m.opt.disableflags)
-        m.opt.disableflags = flags & ~self._sensor_bit
+        m, d, opt = self.model, self.data, self._options
+        flags = int(opt.disableflags)
+        opt.disableflags = flags & ~self._sensor_bit
         if forward:
             mujoco.mj_forward(m, d)
             self._pairs = None
@@ -328,4 +330,4 @@ class Plant:
         else:
             mujoco.mj_rnePostConstraint(m, d)
             mujoco.mj_sensorAcc(m, d)
-        m.opt.disableflags = flags
+        opt.disableflags = flags

@@ -118,6 +118,25 @@ class PhysicsBatch:
     """Whether any arm geometry touches the obstacle."""
 
 
+try:  # numpy's LAPACK gufunc without np.linalg.svd's wrapper (its errstate context): half the cost for 3 x 6
+    from numpy.linalg import _umath_linalg
+
+    def _singular_values(matrix: np.ndarray) -> np.ndarray:
+        """Singular values of ``matrix``, descending (np.linalg.svd's, compute_uv=False, from the same
+        LAPACK call); where they are not finite, np.linalg.svd itself, which raises as it always did."""
+        sigma = _umath_linalg.svd(matrix, signature="d->d")
+        return sigma if math.isfinite(float(sigma.sum())) else np.linalg.svd(matrix, compute_uv=False)
+except ImportError:  # pragma: no cover - a numpy without the private module
+
+    def _singular_values(matrix: np.ndarray) -> np.ndarray:
+        return np.linalg.svd(matrix, compute_uv=False)
+
+
+def _norm(x: np.ndarray) -> float:
+    """|x| of a 1-D float64 array: np.linalg.norm's own arithmetic (sqrt(x . x)) without its wrapper."""
+    return math.sqrt(float(x.dot(x)))
+
+
 class Task:
     """Base class: what every task defines. Subclasses set the class attributes."""
 
@@ -319,24 +338,26 @@ class SingularApproachTask(Task):
         elif math.isinf(self.settle_time):
             self.settle_time = float(batch.time[0])
         self.peak_torque = max(self.peak_torque, float(batch.peak_torque.max()))
-        # torque demand above 90 % of the limit, in tenths, log-compressed (graded at any overload)
-        self.step_overload = float(_libm.log1p(np.maximum(batch.torque_demand - 0.9, 0.0) / 0.1).mean())
+        # torque demand above 90 % of the limit, in tenths, log-compressed (graded at any overload);
+        # none above 90 % (the common step): every log1p is of 0.0, and the mean exactly 0.0
+        demand = batch.torque_demand
+        self.step_overload = float(_libm.log1p(np.maximum(demand - 0.9, 0.0) / 0.1).mean()) if not float(demand.max()) <= 0.9 else 0.0
         speed = batch.speed[settled]
         self.after_settle_sq_speed += float(speed.dot(speed))
         self.after_settle_n += int(settled.sum())
 
     def policy_update(self, env: object) -> None:
-        sigma = np.linalg.svd(env.state.jacobian[:3], compute_uv=False)  # type: ignore[attr-defined]
+        sigma = _singular_values(env.state.jacobian[:3])  # type: ignore[attr-defined]
         self.min_sigma = min(self.min_sigma, float(sigma[-1]))
 
     def task_distance(self, env: object) -> float:
-        return float(np.linalg.norm(env.state.position - self.target))  # type: ignore[attr-defined]
+        return _norm(env.state.position - self.target)  # type: ignore[attr-defined]
 
     def reward_term_names(self) -> tuple[str, ...]:
         return ("tracking", "settled_motion", "saturation", "effort")
 
     def reward_terms(self, env: object, pos_err: float, ori_err: float, effort: float) -> dict[str, float]:
-        speed = float(np.linalg.norm(env.state.twist[:3]))  # type: ignore[attr-defined]
+        speed = _norm(env.state.twist[:3])  # type: ignore[attr-defined]
         near = pos_err < 0.02
         return {
             "tracking": -min(pos_err / 0.05, 10.0) * 0.1,
@@ -516,6 +537,8 @@ class ObstacleCirclingTask(Task):
     def record(self, env: object, batch: PhysicsBatch) -> None:
         super().record(env, batch)
         touching = batch.obstacle_contact
+        if not (self._in_collision or touching.any()):  # no contact before or in this step: no new one
+            return
         previous = np.concatenate(([self._in_collision], touching[:-1]))
         self.collisions += int(np.count_nonzero(touching & ~previous))
         self._in_collision = bool(touching[-1])
@@ -641,6 +664,9 @@ class PolishingTask(Task):
             if not touching.size:
                 return
             self.first_contact = float(t[touching[0]])
+        if t[0] - self.first_contact > self.impact_window and t[0] >= self.path.t0:
+            self._record_held(fn, batch.position_error)  # the whole step after the impact window, on the path
+            return
         after = t >= self.first_contact
         window = after & (t - self.first_contact <= self.impact_window)
         if window.any():
@@ -657,6 +683,17 @@ class PolishingTask(Task):
         pe = batch.position_error[on_path]
         self.sq_path_err += float(pe.dot(pe))
         self.n_path += int(on_path.sum())
+
+    def _record_held(self, fn: np.ndarray, position_error: np.ndarray) -> None:
+        """:meth:`record`'s sums for a policy step whose every physics step is past the impact
+        window and on the path (held and on_path all true, window all false; t rises, so the
+        first step decides): the same sums over the same values, without the masks."""
+        err = fn - abs(self.force_setpoint)
+        self.sq_force_err += float(err.dot(err))
+        self.n_force += len(fn)
+        self.n_lost += int(np.count_nonzero(fn <= 0.0))
+        self.sq_path_err += float(position_error.dot(position_error))
+        self.n_path += len(fn)
 
     def task_distance(self, env: object) -> float:
         return float(env.state.position[2] - self.surface_z)  # type: ignore[attr-defined]

@@ -100,12 +100,30 @@ class JS10VectorEnv(VectorEnv):
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One policy step of every env; ended episodes reset per the autoreset mode."""
-        actions = self._check_actions(actions)
-        infos: dict[str, Any] = {}
-        for i in range(self.num_envs):
-            for info in self._step_one(i, actions[i]):
+        actions = self._prepare(actions)
+        parts = [self._step_one(i, actions[i]) for i in range(self.num_envs)]
+        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), self._batch_infos(parts)
+
+    def _batch_infos(self, parts: list[list[dict[str, Any]]]) -> dict[str, Any]:
+        """Gymnasium's batched infos of the envs' info dicts (``parts[i]``: env i's, in order), as
+        ``VectorEnv._add_info`` builds them one env at a time. In the common step, where every env
+        has one info with the same keys and plain numbers or bools, each key's array is built at
+        once, with the dtype ``_add_info`` takes from env 0's value: the same arrays, in the same
+        key order, for a tenth of the cost."""
+        first = parts[0][0] if len(parts[0]) == 1 else None
+        if first is not None and all(type(v) in _SCALAR_INFO_TYPES for v in first.values()):
+            keys = list(first)
+            if all(len(p) == 1 and list(p[0]) == keys for p in parts):
+                infos: dict[str, Any] = {}
+                for key in keys:
+                    infos[key] = np.array([p[0][key] for p in parts], dtype=type(first[key]))
+                    infos[f"_{key}"] = np.ones(self.num_envs, dtype=np.bool_)
+                return infos
+        infos = {}
+        for i, env_infos in enumerate(parts):
+            for info in env_infos:
                 infos = self._add_info(infos, info, i)
-        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), infos
+        return infos
 
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
@@ -120,7 +138,7 @@ class JS10VectorEnv(VectorEnv):
             self._obs[i], info = env.reset()
             self._rewards[i], self._terminated[i], self._truncated[i], self._ended[i] = 0.0, False, False, False
             return [info]
-        obs, reward, terminated, truncated, info = env.step(action)
+        obs, reward, terminated, truncated, info = env.step_prepared(action)
         self._rewards[i], self._terminated[i], self._truncated[i] = reward, terminated, truncated
         self._ended[i] = terminated or truncated
         if mode == AutoresetMode.SAME_STEP and self._ended[i]:
@@ -137,7 +155,7 @@ class JS10VectorEnv(VectorEnv):
         observations after any reset."""
         if self.autoreset_mode != AutoresetMode.SAME_STEP:
             raise ConfigError(f"step_each needs autoreset_mode='same_step', got {self.autoreset_mode.name.lower()!r}")
-        actions = self._check_actions(actions)
+        actions = self._prepare(actions)
         out: list[tuple[np.ndarray | None, dict[str, Any]]] = []
         for i in range(self.num_envs):
             parts = self._step_one(i, actions[i])
@@ -148,6 +166,11 @@ class JS10VectorEnv(VectorEnv):
         return out
 
     # ------------------------------------------------------------------ checks
+    def _prepare(self, actions: np.ndarray) -> np.ndarray:
+        """The batch checked (:meth:`_check_actions`) and clipped as each env's ``step`` would
+        clip its row (``ActionCodec.prepare_batch``), for the envs' ``step_prepared``."""
+        return self.envs[0].actions.prepare_batch(self._check_actions(actions))
+
     def _seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
         if seed is None:
             return [None] * self.num_envs
@@ -185,6 +208,11 @@ class JS10VectorEnv(VectorEnv):
             ended = ", ".join(map(str, np.flatnonzero(self._ended)))
             raise InputError(f"env {ended}'s episode ended: reset it (reset(options={{'reset_mask': mask}})) before stepping it again (no env was stepped)")
         return arr
+
+
+_SCALAR_INFO_TYPES = (float, bool, int, np.float64)
+"""Info value types that ``VectorEnv._add_info`` batches into an array of that type (not ``np.bool_``: it is
+no ``np.number``, and ``_add_info`` gives it an object array)."""
 
 
 def _is_seed(value: object) -> bool:

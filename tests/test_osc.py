@@ -280,3 +280,28 @@ def test_joint_limit_potential_is_minus_a_times_its_gradient_and_pushes_off_the_
     assert torque[0] < 0 < torque[1] and torque[2] == 0.0 and torque[3] < 0 < torque[4]
     with pytest.raises(ConfigError, match="margin"):
         joint_limit_torque(q, mass, lower, upper, gain, 0.0)
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="kernel_inputs needs the compiled law")
+def test_unchecked_force_targets_and_the_reused_selection_match_fresh_ones() -> None:
+    """The env's per-step target (``ForceTarget.unchecked``) has the checked target's fields, and
+    the controller's reuse of Omega, Omega-bar for a new target on the same ``task_rotation``
+    array gives what a fresh controller builds; other axes on that array are not served the old
+    selection. Omega-bar also projects onto the force axes (R diag(s) R^T's properties)."""
+    rotation = pin.exp3(np.array([0.1, -0.2, 0.3]))
+    wrench = np.array([0.0, 0.0, -5.0, 0.0, 0.0, 0.0])
+    checked, unchecked = ForceTarget(rotation, (False, False, True), wrench), ForceTarget.unchecked(rotation, (False, False, True), wrench)
+    assert [getattr(unchecked, f) for f in ("task_rotation", "force_axes", "wrench", "moment_axes")] == [
+        getattr(checked, f) for f in ("task_rotation", "force_axes", "wrench", "moment_axes")
+    ]
+    controller = OperationalSpaceController(OSCConfig())
+    z, xz = (False, False, True), (True, False, True)
+    for fz, axes in [(-5.0, z), (-3.0, z), (-3.0, xz), (-1.0, z), (-2.0, z)]:
+        target = ForceTarget.unchecked(rotation, axes, np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]))
+        omega, omega_bar, wrench_d = controller.kernel_inputs(target, 0.001)[2:5]
+        fresh = OperationalSpaceController(OSCConfig()).kernel_inputs(ForceTarget(rotation.copy(), axes, target.wrench.copy()), 0.001)
+        assert np.array_equal(omega, fresh[2]) and np.array_equal(omega_bar, fresh[3])
+        assert np.array_equal(wrench_d, target.wrench)
+        np.testing.assert_allclose(omega[:3, :3] + omega_bar[:3, :3], np.eye(3), atol=1e-15)
+        for axis, forced in enumerate(axes):  # Omega-bar keeps a force axis of the task frame, removes a motion axis
+            np.testing.assert_allclose(omega_bar[:3, :3] @ rotation[:, axis], rotation[:, axis] if forced else np.zeros(3), atol=1e-14)

@@ -229,3 +229,69 @@ def test_js10_train_vec_native_runs_in_one_process(tmp_path) -> None:  # noqa: A
     assert sorted(p.name for p in run.glob("*.zip"))
     with pytest.raises(TrainConfigError, match="--vec"):
         train("JS10/FreeMotion-v0", "ppo", timesteps=64, run_root=tmp_path, vec="threads")
+
+
+def _assert_same_infos(got: dict, want: dict) -> None:
+    """The same keys in the same order, and arrays of the same dtype and values (nested dicts alike)."""
+    assert list(got) == list(want)
+    for key, value in want.items():
+        if isinstance(value, dict):
+            _assert_same_infos(got[key], value)
+        else:
+            assert got[key].dtype == value.dtype, key
+            assert got[key].tolist() == value.tolist(), key
+
+
+INFO_PARTS = {
+    "every env the same keys": [[{"reward_a": -0.5, "reward_b": 1e-3, "is_success": False}] for _ in range(3)],
+    "numpy floats and ints": [[{"r": np.float64(i), "n": i}] for i in range(3)],
+    "a later env's bool into a float array": [[{"r": 0.25}], [{"r": True}], [{"r": -1.5}]],
+    "np.bool_ (an object array in Gymnasium)": [[{"flag": np.bool_(True), "r": 1.0}] for _ in range(3)],
+    "an episode end in one env": [
+        [{"r": 1.0, "is_success": False}],
+        [{"r": 2.0, "is_success": True, "termination": "unstable_simulation", "episode_metrics": {"m": 3.0, "terminated": 1.0}}],
+        [{"r": 3.0, "is_success": False}],
+    ],
+    "keys in another order": [[{"a": 1.0, "b": 2.0}], [{"b": 3.0, "a": 4.0}]],
+    "same_step: final and reset infos": [
+        [{"r": 1.0}],
+        [{"final_obs": np.zeros(2), "final_info": {"r": 2.0, "episode_metrics": {"m": 1.0}}}, {"task": "FreeMotion", "plant": {"kind": "nominal"}}],
+    ],
+}
+
+
+@pytest.mark.parametrize("case", list(INFO_PARTS))
+def test_batched_infos_are_gymnasiums_add_info(case: str) -> None:
+    """The vector env's batched infos, fast path or not, are what Gymnasium's ``_add_info`` builds
+    one env at a time (the expectation: Gymnasium's own function)."""
+    parts = INFO_PARTS[case]
+    vec = gym.make_vec("JS10/FreeMotion-v0", num_envs=len(parts)).unwrapped
+    want: dict = {}
+    for i, env_infos in enumerate(parts):
+        for info in env_infos:
+            want = gym.vector.VectorEnv._add_info(vec, want, info, i)
+    got = vec._batch_infos(parts)
+    for key in ("final_obs",):
+        if key in want:  # an object array of arrays: compared element by element
+            assert [None if v is None else v.tolist() for v in got.pop(key)] == [None if v is None else v.tolist() for v in want.pop(key)]
+    _assert_same_infos(got, want)
+    vec.close()
+
+
+def test_residual_actions_in_the_vector_env_are_the_single_envs() -> None:
+    """The vector env clips its whole batch at once (``ActionCodec.prepare_batch``) before each env's
+    ``step_prepared``: with a residual base, each env's episode is the single env's to the bit."""
+    kwargs = {"residual_base": {"kp": 2500.0}, "residual_scale": 0.5}
+    actions = _actions(2, gym.make("JS10/FreeMotion-v1", **kwargs).action_space.shape, 30, seed=3) * 1.5  # some beyond the box
+    vec = gym.make_vec("JS10/FreeMotion-v1", num_envs=2, **kwargs)
+    vec.reset(seed=7)
+    singles = [gym.make("JS10/FreeMotion-v1", **kwargs) for _ in range(2)]
+    for i, env in enumerate(singles):
+        env.reset(seed=7 + i)
+    for t in range(30):
+        obs, rewards, *_ = vec.step(actions[t])
+        for i, env in enumerate(singles):
+            e_obs, e_reward, *_ = env.step(actions[t, i])
+            np.testing.assert_array_equal(obs[i], e_obs)
+            assert rewards[i] == e_reward
+    vec.close()

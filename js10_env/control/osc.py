@@ -485,6 +485,18 @@ class ForceTarget:
         _axes_flags("ForceTarget", "moment_axes", self.moment_axes)
         _target_array("ForceTarget", "wrench", self.wrench, (6,))
 
+    @classmethod
+    def unchecked(
+        cls, task_rotation: np.ndarray, force_axes: tuple[bool, bool, bool], wrench: np.ndarray,
+        moment_axes: tuple[bool, bool, bool] = (False, False, False),
+    ) -> ForceTarget:  # fmt: skip
+        """A ForceTarget without the checks, for a caller that guarantees valid fields (the env's
+        decoded action, once per policy step: the checks cost about 15 µs there)."""
+        target = object.__new__(cls)
+        for name, value in (("task_rotation", task_rotation), ("force_axes", force_axes), ("wrench", wrench), ("moment_axes", moment_axes)):
+            object.__setattr__(target, name, value)
+        return target
+
 
 @dataclass
 class ControlOutput:
@@ -586,10 +598,11 @@ class OperationalSpaceController:
         """Clear the force integrator (call at episode start)."""
         self.force_integral[:] = 0.0
 
-    def set_gains(self, kp: np.ndarray, damping_ratio: np.ndarray, check: bool = True) -> None:
+    def set_gains(self, kp: np.ndarray, damping_ratio: np.ndarray | float, check: bool = True) -> None:
         """Variable impedance: new k_p (6,) and damping ratios (6,), checked (``check=False``:
         the caller guarantees 6 finite values each within the bounds, e.g. the env's decoded
-        action, and hands over the arrays)."""
+        action, and hands over the arrays; the damping ratio may then be one float for every axis).
+        K_v = 2 zeta sqrt(K_p) (critical damping at zeta = 1, eq. 4.2's gains)."""
         if check:
             self.kp = _per_axis("kp", kp, 0.0, 1e5)
             zeta = _per_axis("damping_ratio", damping_ratio, 0.0, 10.0)
@@ -645,9 +658,20 @@ class OperationalSpaceController:
 
     def _selection(self, force: ForceTarget) -> tuple[np.ndarray, np.ndarray]:
         """Omega, Omega-bar restricted to the task axes, cached per task frame and axes (and
-        for the same ForceTarget object, without rebuilding the key every step)."""
-        if force is self._last_force:
+        for the same ForceTarget object, or one with the same ``task_rotation`` array and axes,
+        without rebuilding the key every step: a target's arrays are not to be changed in place)."""
+        last = self._last_force
+        if force is last:
             return self._last_selection
+        if last is not None and force.task_rotation is last.task_rotation and force.force_axes == last.force_axes and force.moment_axes == last.moment_axes:
+            hit = self._last_selection
+        else:
+            hit = self._cached_selection(force)
+        self._last_force, self._last_selection = force, hit
+        self._last_wrench = np.ascontiguousarray(force.wrench, dtype=np.float64)
+        return hit
+
+    def _cached_selection(self, force: ForceTarget) -> tuple[np.ndarray, np.ndarray]:
         key = (np.asarray(force.task_rotation, dtype=float).tobytes(), tuple(force.force_axes), tuple(force.moment_axes))
         hit = self._selection_cache.get(key)
         if hit is None:
@@ -657,8 +681,6 @@ class OperationalSpaceController:
             if len(self._selection_cache) > 64:
                 self._selection_cache.clear()
             self._selection_cache[key] = hit
-        self._last_force, self._last_selection = force, hit
-        self._last_wrench = np.ascontiguousarray(force.wrench, dtype=np.float64)
         return hit
 
     def _force_servo(self, force: ForceTarget, measured_wrench: np.ndarray, omega_bar: np.ndarray, dt: float, lam: np.ndarray) -> np.ndarray:
