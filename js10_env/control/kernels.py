@@ -1084,3 +1084,19 @@ def physics_step(
     )  # fmt: skip
     apply_and_record(torque, w.torque_limit, ctrl, row, w.torques, w.demands, position, w.positions, twist, w.speeds, error, w.orientation_errors)
     return status
+
+
+@_jit
+def cos_into(x: np.ndarray, out: np.ndarray) -> None:
+    """out[i] = cos(x[i]) through the C library's ``cos``, as Python's ``math.cos`` (1-D, finite x;
+    :mod:`js10_env._libm`'s large arrays: a reset's reference table)."""
+    for i in range(x.shape[0]):
+        out[i] = math.cos(x[i])
+
+
+@_jit
+def sin_into(x: np.ndarray, out: np.ndarray) -> None:
+    """out[i] = sin(x[i]) through the C library's ``sin``, as Python's ``math.sin`` (see :func:`cos_into`;
+    a loop of its own, so that no ``sincos`` is fused from the two)."""
+    for i in range(x.shape[0]):
+        out[i] = math.sin(x[i])
