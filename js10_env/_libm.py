@@ -17,7 +17,7 @@ import numpy as np
 KERNEL_MIN_SIZE = 64
 """From this many elements, cos and sin of a finite array run in a compiled loop
 (:func:`~js10_env.control.kernels.cos_into`, ``sin_into``) that calls the same C functions as
-:mod:`math`: 30 times faster for a reset's 5 000-point reference table, the same values."""
+:mod:`math`: about 8 times faster than the list for a reset's 5 000-point reference table, the same values."""
 
 
 def elementwise(function: Callable[[float], float], x: np.ndarray) -> np.ndarray:

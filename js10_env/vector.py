@@ -109,7 +109,7 @@ class JS10VectorEnv(VectorEnv):
         ``VectorEnv._add_info`` builds them one env at a time. In the common step, where every env
         has one info with the same keys and plain numbers or bools, each key's array is built at
         once, with the dtype ``_add_info`` takes from env 0's value: the same arrays, in the same
-        key order, for a tenth of the cost."""
+        key order, for a third of the cost (15 against 50 µs for 16 envs)."""
         first = parts[0][0] if len(parts[0]) == 1 else None
         if first is not None and all(type(v) in _SCALAR_INFO_TYPES for v in first.values()):
             keys = list(first)

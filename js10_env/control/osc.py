@@ -491,7 +491,7 @@ class ForceTarget:
         moment_axes: tuple[bool, bool, bool] = (False, False, False),
     ) -> ForceTarget:  # fmt: skip
         """A ForceTarget without the checks, for a caller that guarantees valid fields (the env's
-        decoded action, once per policy step: the checks cost about 15 µs there)."""
+        decoded action, once per policy step: the checks cost about 5 µs there)."""
         target = object.__new__(cls)
         for name, value in (("task_rotation", task_rotation), ("force_axes", force_axes), ("wrench", wrench), ("moment_axes", moment_axes)):
             object.__setattr__(target, name, value)
