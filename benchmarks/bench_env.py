@@ -4,7 +4,7 @@ mj_step and bookkeeping at 1 kHz), and its ratio to raw mj_step of the same plan
 
 The machine's speed drifts by up to +-30 % within minutes, so a third measurement interleaves
 the two: rounds of 60 env steps and 1000 raw mj_steps (on a copy of the env's MjData) back to
-back; the median over the rounds of (time of an env step) / (time of a raw mj_step) is the env
+back (the actions drawn before each round's timing); the median over the rounds of (time of an env step) / (time of a raw mj_step) is the env
 step's cost in raw mj_steps, which a drift changes much less than either rate ("cost" below), and
 "env/s at raw" = the best raw mj_step rate / that cost.
 
@@ -35,13 +35,21 @@ ENV_KWARGS: dict = {}
 """Keyword arguments for every env made here (``--env-kwargs``)."""
 
 
+def _sampled_actions(env: gym.Env, steps: int, seed: int | None = 0) -> list[np.ndarray]:
+    """``steps`` actions from the env's own sampler, drawn before any timing: Gymnasium's
+    ``Box.sample`` takes about 35 us, some 8 % of an env step (measured 2026-12-22)."""
+    if seed is not None:
+        env.action_space.seed(seed)
+    return [env.action_space.sample() for _ in range(steps)]
+
+
 def _single(env_id: str, steps: int) -> float:
     env = gym.make(env_id, **ENV_KWARGS)
     env.reset(seed=0)
-    env.action_space.seed(0)
+    actions = _sampled_actions(env, steps)
     t = time.perf_counter()
-    for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
     rate = steps / (time.perf_counter() - t)
@@ -88,9 +96,10 @@ def _interleaved(env_id: str, rounds: int, env_steps: int = 60, raw_steps: int =
     mujoco.mj_copyData(raw_data, m, env.unwrapped.plant.data)
     costs = []
     for _ in range(rounds):
+        actions = _sampled_actions(env, env_steps, seed=None)
         t = time.perf_counter()
-        for _ in range(env_steps):
-            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
         per_env_step = (time.perf_counter() - t) / env_steps
