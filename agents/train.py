@@ -58,7 +58,9 @@ layouts), which ``js10 eval`` checks against the env it runs the policy on.
 
 With ``n_envs > 1`` the envs run in SubprocVecEnv workers (forkserver start method) by default
 (``vec="subproc"``; ``vec="native"``, ``--vec native``, runs them in this process instead, as one
-:class:`~js10_env.vector.JS10VectorEnv` behind SB3's ``VecEnv`` interface), which re-import the
+:class:`~js10_env.vector.JS10VectorEnv` behind SB3's ``VecEnv`` interface; ``native-workers`` runs
+that native env's arms in one worker process per core, up to one per env, with the same episodes
+to the bit: :class:`~js10_env.vector_process.JS10ProcessVectorEnv`), which re-import the
 main module: a script calling :func:`train` needs the ``if __name__ == "__main__":``
 guard (the ``js10`` entry point has it). The workers ignore Ctrl-C; the main process handles it.
 
@@ -367,25 +369,37 @@ def _make_env(env_id: str, **kwargs: Any) -> gym.Env:
     return gym.make(env_id, **kwargs)
 
 
-VEC_KINDS: tuple[str, ...] = ("auto", "subproc", "dummy", "native")
+VEC_KINDS: tuple[str, ...] = ("auto", "subproc", "dummy", "native", "native-workers")
 """How ``js10 train`` runs its training envs (``--vec``): ``auto`` is subproc for n_envs > 1, else dummy."""
+
+
+def native_workers(n_envs: int) -> int:
+    """The worker processes of ``--vec native-workers``: one per core this process may run on, at
+    most one per env (1: the native env in this process)."""
+    import os
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(n_envs, cores))
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: Mapping[str, Any] | None = None, vec: str = "auto") -> VecEnv:
     """``n_envs`` envs seeded ``seed .. seed + n_envs - 1``: Monitor-wrapped gym.make envs in a
     SubprocVecEnv (``subproc``; ``auto`` for n_envs > 1) or a DummyVecEnv (``dummy``; ``auto`` for
-    1), or the native vector env of ``gym.make_vec`` in this process (``native``)."""
+    1), or the native vector env of ``gym.make_vec`` in this process (``native``) or in
+    :func:`native_workers` processes (``native-workers``), whose episodes are the same."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if vec not in VEC_KINDS:
         raise TrainConfigError(f"--vec: must be one of {list(VEC_KINDS)}, got {vec!r}")
-    if vec == "native":
+    if vec in ("native", "native-workers"):
         import gymnasium as gym
 
         from js10_env.vector import sb3_vec_env
 
-        vector = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", autoreset_mode="same_step", **dict(env_kwargs or {}))
+        workers = native_workers(n_envs) if vec == "native-workers" else 1
+        kwargs = {"autoreset_mode": "same_step", "workers": workers, **dict(env_kwargs or {})}
+        vector = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **kwargs)
         venv = sb3_vec_env(vector.unwrapped)
         venv.seed(seed)
         return venv
@@ -1151,7 +1165,13 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timesteps", type=int, default=None, metavar="N", help="total env steps (default: n_timesteps of the YAML)")
     parser.add_argument("--n-envs", type=int, default=None, metavar="K", help="parallel envs, SubprocVecEnv when K > 1 (default: YAML)")
     parser.add_argument(
-        "--vec", default="auto", choices=VEC_KINDS, help="how the training envs run: auto (subproc for K > 1), subproc, dummy, native (one process)"
+        "--vec",
+        default="auto",
+        choices=VEC_KINDS,
+        help=(
+            "how the training envs run: auto (subproc for K > 1), subproc, dummy, native (one process), "
+            "native-workers (the native env's arms in one process per core)"
+        ),
     )
     parser.add_argument(
         "--hyperparams", nargs="+", type=parse_key_value, default=None, metavar="KEY=VALUE", help="override hyperparameters, values parsed as YAML"

@@ -45,7 +45,9 @@ def version_kwargs(task: str, version: str) -> dict[str, object]:
 
 def register_envs() -> None:
     """Register every task and version once; max_episode_steps equals the task duration. The
-    vector entry point is :class:`~js10_env.vector.JS10VectorEnv` (``gym.make_vec``)."""
+    vector entry point is :func:`~js10_env.vector.make_vector_env` (``gym.make_vec``): a
+    :class:`~js10_env.vector.JS10VectorEnv`, or with ``workers=M`` a
+    :class:`~js10_env.vector_process.JS10ProcessVectorEnv`."""
     from js10_env.env import JS10Env
 
     for name, task_cls in TASKS.items():
@@ -54,6 +56,6 @@ def register_envs() -> None:
             env_id = f"JS10/{name}-{version}"
             if env_id not in gym.registry:
                 gym.register(
-                    id=env_id, entry_point=JS10Env, vector_entry_point="js10_env.vector:JS10VectorEnv",
+                    id=env_id, entry_point=JS10Env, vector_entry_point="js10_env.vector:make_vector_env",
                     kwargs={"task": name, **version_kwargs(name, version)}, max_episode_steps=steps,
                 )  # fmt: skip

@@ -86,44 +86,33 @@ class JS10VectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every env (or those of ``options["reset_mask"]``): env i from ``seed + i`` for an
         int seed, ``seed[i]`` for a list, a fresh stream for None."""
-        seeds = self._seeds(seed)
-        mask = self._reset_mask(options)
-        infos: dict[str, Any] = {}
+        parts = self.reset_parts(self._seeds(seed), self._reset_mask(options))
+        return self._obs.copy(), batch_infos(self, parts)
+
+    def reset_parts(self, seeds: Sequence[int | None], mask: np.ndarray | None) -> list[list[dict[str, Any]]]:
+        """:meth:`reset` with the seeds and mask checked, and the infos not batched: env i's
+        reset info as ``[info]`` (``[]`` for an env the mask leaves alone)."""
+        parts: list[list[dict[str, Any]]] = []
         for i, env in enumerate(self.envs):
             if mask is not None and not mask[i]:
+                parts.append([])
                 continue
             self._obs[i], info = env.reset(seed=seeds[i])
-            infos = self._add_info(infos, info, i)
+            parts.append([info])
         reset = np.ones(self.num_envs, dtype=np.bool_) if mask is None else mask
         self._terminated[reset] = self._truncated[reset] = self._ended[reset] = False
-        return self._obs.copy(), infos
+        return parts
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One policy step of every env; ended episodes reset per the autoreset mode."""
-        actions = self._prepare(actions)
-        parts = [self._step_one(i, actions[i]) for i in range(self.num_envs)]
-        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), self._batch_infos(parts)
+        parts = self.step_parts(actions)
+        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), batch_infos(self, parts)
 
-    def _batch_infos(self, parts: list[list[dict[str, Any]]]) -> dict[str, Any]:
-        """Gymnasium's batched infos of the envs' info dicts (``parts[i]``: env i's, in order), as
-        ``VectorEnv._add_info`` builds them one env at a time. In the common step, where every env
-        has one info with the same keys and plain numbers or bools, each key's array is built at
-        once, with the dtype ``_add_info`` takes from env 0's value: the same arrays, in the same
-        key order, for a third of the cost (15 against 50 µs for 16 envs)."""
-        first = parts[0][0] if len(parts[0]) == 1 else None
-        if first is not None and all(type(v) in _SCALAR_INFO_TYPES for v in first.values()):
-            keys = list(first)
-            if all(len(p) == 1 and list(p[0]) == keys for p in parts):
-                infos: dict[str, Any] = {}
-                for key in keys:
-                    infos[key] = np.array([p[0][key] for p in parts], dtype=type(first[key]))
-                    infos[f"_{key}"] = np.ones(self.num_envs, dtype=np.bool_)
-                return infos
-        infos = {}
-        for i, env_infos in enumerate(parts):
-            for info in env_infos:
-                infos = self._add_info(infos, info, i)
-        return infos
+    def step_parts(self, actions: np.ndarray) -> list[list[dict[str, Any]]]:
+        """:meth:`step` with the infos not batched: env i's info dicts (same_step: the ended
+        episode's final obs and info, then the reset's info). The batch arrays hold the rest."""
+        actions = self._prepare(actions)
+        return [self._step_one(i, actions[i]) for i in range(self.num_envs)]
 
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
@@ -164,6 +153,19 @@ class JS10VectorEnv(VectorEnv):
             else:
                 out.append((None, parts[0]))
         return out
+
+    # ------------------------------------------------------------------ the arms' attributes
+    def get_attr_each(self, name: str, indices: Sequence[int]) -> list[Any]:
+        """Attribute ``name`` of each env in ``indices``."""
+        return [getattr(self.envs[i], name) for i in indices]
+
+    def set_attr_each(self, name: str, value: Any, indices: Sequence[int]) -> None:
+        for i in indices:
+            setattr(self.envs[i], name, value)
+
+    def call_each(self, name: str, indices: Sequence[int], *args: Any, **kwargs: Any) -> list[Any]:
+        """Method ``name`` of each env in ``indices`` called with the arguments."""
+        return [getattr(self.envs[i], name)(*args, **kwargs) for i in indices]
 
     # ------------------------------------------------------------------ checks
     def _prepare(self, actions: np.ndarray) -> np.ndarray:
@@ -210,6 +212,28 @@ class JS10VectorEnv(VectorEnv):
         return arr
 
 
+def batch_infos(vector_env: VectorEnv, parts: list[list[dict[str, Any]]]) -> dict[str, Any]:
+    """Gymnasium's batched infos of the envs' info dicts (``parts[i]``: env i's, in order), as
+    ``VectorEnv._add_info`` builds them one env at a time. In the common step, where every env
+    has one info with the same keys and plain numbers or bools, each key's array is built at
+    once, with the dtype ``_add_info`` takes from env 0's value: the same arrays, in the same
+    key order, for a third of the cost (15 against 50 µs for 16 envs)."""
+    first = parts[0][0] if len(parts[0]) == 1 else None
+    if first is not None and all(type(v) in _SCALAR_INFO_TYPES for v in first.values()):
+        keys = list(first)
+        if all(len(p) == 1 and list(p[0]) == keys for p in parts):
+            infos: dict[str, Any] = {}
+            for key in keys:
+                infos[key] = np.array([p[0][key] for p in parts], dtype=type(first[key]))
+                infos[f"_{key}"] = np.ones(len(parts), dtype=np.bool_)
+            return infos
+    infos = {}
+    for i, env_infos in enumerate(parts):
+        for info in env_infos:
+            infos = vector_env._add_info(infos, info, i)
+    return infos
+
+
 _SCALAR_INFO_TYPES = (float, bool, int, np.float64)
 """Info value types that ``VectorEnv._add_info`` batches into an array of that type (not ``np.bool_``: it is
 no ``np.number``, and ``_add_info`` gives it an object array)."""
@@ -230,8 +254,23 @@ def _non_numeric_rows(actions: Any) -> str:
     return f"env {', '.join(map(str, rows))} got {actions[rows[0]]!r}" if rows else f"got {actions!r}"
 
 
-def sb3_vec_env(vector_env: JS10VectorEnv) -> Any:
-    """``vector_env`` (``same_step`` autoreset) as an SB3 ``VecEnv``: SB3's conventions
+def make_vector_env(num_envs: int = 1, *, workers: int = 1, **kwargs: Any) -> VectorEnv:
+    """Every id's ``vector_entry_point`` (``gym.make_vec``): a :class:`JS10VectorEnv` of ``num_envs``
+    arms in this process (``workers=1``, the default), or a
+    :class:`~js10_env.vector_process.JS10ProcessVectorEnv` of them in ``workers`` processes, whose
+    envs' episodes are the same to the bit. ``kwargs``: either class's options."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers must be an int >= 1 (1: every arm in this process), got {workers!r}")
+    if workers == 1:
+        return JS10VectorEnv(num_envs, **kwargs)
+    from js10_env.vector_process import JS10ProcessVectorEnv
+
+    return JS10ProcessVectorEnv(num_envs, workers=workers, **kwargs)
+
+
+def sb3_vec_env(vector_env: Any) -> Any:
+    """``vector_env`` (a :class:`JS10VectorEnv` or
+    :class:`~js10_env.vector_process.JS10ProcessVectorEnv`, ``same_step`` autoreset) as an SB3 ``VecEnv``: SB3's conventions
     (``terminal_observation`` and ``TimeLimit.truncated`` in the info of an ended episode, the
     ``episode`` statistics that SB3's ``Monitor`` would add, seeds from ``VecEnv.seed``)."""
     from stable_baselines3.common.vec_env import VecEnv
@@ -280,14 +319,13 @@ def sb3_vec_env(vector_env: JS10VectorEnv) -> Any:
             self.vec.close()
 
         def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
-            return [getattr(self.vec.envs[i], attr_name) for i in self._get_indices(indices)]
+            return self.vec.get_attr_each(attr_name, list(self._get_indices(indices)))
 
         def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
-            for i in self._get_indices(indices):
-                setattr(self.vec.envs[i], attr_name, value)
+            self.vec.set_attr_each(attr_name, value, list(self._get_indices(indices)))
 
         def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
-            return [getattr(self.vec.envs[i], method_name)(*method_args, **method_kwargs) for i in self._get_indices(indices)]
+            return self.vec.call_each(method_name, list(self._get_indices(indices)), *method_args, **method_kwargs)
 
         def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
             return [False for _ in self._get_indices(indices)]

@@ -10,7 +10,7 @@ import pytest
 import js10_env  # noqa: F401 - registers the ids
 from js10_env.errors import ConfigError, InputError
 from js10_env.registration import ENV_IDS
-from js10_env.vector import JS10VectorEnv, sb3_vec_env
+from js10_env.vector import JS10VectorEnv, batch_infos, sb3_vec_env
 
 warnings.filterwarnings("ignore", message=".*is out of date.*")
 
@@ -81,7 +81,7 @@ def test_every_env_of_the_vector_env_gives_the_single_envs_episodes_to_the_bit(e
 
 def test_make_vec_uses_the_native_vector_env_for_every_id() -> None:
     for env_id in ENV_IDS:
-        assert gym.spec(env_id).vector_entry_point == "js10_env.vector:JS10VectorEnv"
+        assert gym.spec(env_id).vector_entry_point == "js10_env.vector:make_vector_env"
     vec = gym.make_vec("JS10/FreeMotion-v0", num_envs=2)
     assert isinstance(vec.unwrapped, JS10VectorEnv) and vec.num_envs == 2
     assert vec.observation_space.shape == (2, *vec.single_observation_space.shape)
@@ -270,7 +270,7 @@ def test_batched_infos_are_gymnasiums_add_info(case: str) -> None:
     for i, env_infos in enumerate(parts):
         for info in env_infos:
             want = gym.vector.VectorEnv._add_info(vec, want, info, i)
-    got = vec._batch_infos(parts)
+    got = batch_infos(vec, parts)
     for key in ("final_obs",):
         if key in want:  # an object array of arrays: compared element by element
             assert [None if v is None else v.tolist() for v in got.pop(key)] == [None if v is None else v.tolist() for v in want.pop(key)]

@@ -1,0 +1,331 @@
+"""The native vector env over worker processes: N arms split among M processes, each stepping its
+arms with :class:`~js10_env.vector.JS10VectorEnv`, behind one Gymnasium vector env.
+
+::
+
+    envs = gym.make_vec("JS10/Polishing-v1", num_envs=16, workers=2)  # 2 processes of 8 arms
+
+Gymnasium's ``AsyncVectorEnv`` and SB3's ``SubprocVecEnv`` run one env per process, so each env
+step pays a round trip between processes. On the 2-core machine of docs/speed.md that round trip
+is about 350 µs (SB3's ``SubprocVecEnv`` of two Pendulum-v1 envs, whose own step is some 20 µs),
+most of an env step here. With k arms per process a round trip carries k env steps.
+
+Env i is arm i of the whole batch: the same seeds (``seed + i``), the same actions and so the same
+episodes, observations, rewards, flags and batched infos as :class:`~js10_env.vector.JS10VectorEnv`
+with the same arguments, to the bit (each arm is the same :class:`~js10_env.env.JS10Env` in
+another process). The workers return their arms' info dicts unbatched, and this process batches
+them for all N (:func:`~js10_env.vector.batch_infos`).
+
+The batch of actions is checked here, whole, before any worker steps (a bad row would otherwise
+leave the workers out of step). An exception in a worker is raised here as the same exception (with
+the worker's traceback in its notes); a worker that dies ends the env with :class:`WorkerError`.
+Workers start by ``forkserver`` (safe beside threads) and import the package themselves.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import traceback
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from js10_env.errors import ConfigError, InputError, Js10Error
+from js10_env.vector import JS10VectorEnv, _autoreset_mode, batch_infos
+
+
+class WorkerError(Js10Error, RuntimeError):
+    """A worker process of :class:`JS10ProcessVectorEnv` died or stopped answering."""
+
+
+def _serve(conn: Any, num_envs: int, autoreset_mode: str, env_kwargs: dict[str, Any]) -> None:
+    """A worker's loop: build the arms, then answer (command, payload) messages until ``close``."""
+    try:
+        vec = JS10VectorEnv(num_envs, autoreset_mode=autoreset_mode, **env_kwargs)
+        first = vec.envs[0]
+        conn.send(("ok", (vec.single_observation_space, vec.single_action_space, vec.metadata, first.max_steps)))
+    except BaseException as exc:  # noqa: BLE001 - handed to the parent, which raises it
+        conn.send(("error", _portable(exc)))
+        return
+    while True:
+        try:
+            command, payload = conn.recv()
+        except (EOFError, KeyboardInterrupt):
+            break
+        if command == "close":
+            vec.close()
+            conn.send(("ok", None))
+            break
+        try:
+            conn.send(("ok", _answer(vec, command, payload)))
+        except BaseException as exc:  # noqa: BLE001
+            conn.send(("error", _portable(exc)))
+
+
+def _answer(vec: JS10VectorEnv, command: str, payload: Any) -> Any:
+    """One command of the worker protocol on its arms."""
+    if command == "step":
+        parts = vec.step_parts(payload)
+        return vec._obs, vec._rewards, vec._terminated, vec._truncated, parts
+    if command == "reset":
+        seeds, mask = payload
+        parts = vec.reset_parts(seeds, mask)
+        return vec._obs, parts
+    if command == "get_attr":
+        name, indices = payload
+        return [getattr(vec.envs[i], name) for i in indices]
+    if command == "set_attr":
+        name, value, indices = payload
+        for i in indices:
+            setattr(vec.envs[i], name, value)
+        return None
+    if command == "call":
+        name, args, kwargs, indices = payload
+        return [getattr(vec.envs[i], name)(*args, **kwargs) for i in indices]
+    raise ValueError(f"unknown worker command {command!r}")
+
+
+def _portable(exc: BaseException) -> BaseException:
+    """``exc`` with the worker's traceback in a note, if it pickles; else a RuntimeError naming it."""
+    import pickle
+
+    text = "".join(traceback.format_exception(exc))
+    try:
+        pickle.dumps(exc)
+    except Exception:  # noqa: BLE001
+        return RuntimeError(f"in a worker: {type(exc).__name__}: {exc}\n{text}")
+    exc.add_note(f"raised in a JS10ProcessVectorEnv worker:\n{text}")
+    return exc
+
+
+def arm_split(num_envs: int, workers: int) -> list[int]:
+    """How many arms each worker steps: ``num_envs`` shared as evenly as possible, the first
+    workers taking one more where it does not divide."""
+    base, extra = divmod(num_envs, workers)
+    return [base + (1 if w < extra else 0) for w in range(workers)]
+
+
+class JS10ProcessVectorEnv(VectorEnv):
+    """``num_envs`` JS10 arms in ``workers`` processes (see the module docstring).
+
+    Args:
+        num_envs: the number of arms, 2..4096.
+        workers: the number of worker processes, 2..num_envs; the arms are split by :func:`arm_split`.
+        autoreset_mode: ``next_step`` (default), ``same_step`` or ``disabled``.
+        max_episode_steps: the registered episode length (from ``gym.make_vec``), or None.
+        **env_kwargs: :class:`~js10_env.env.JS10Env` options, as for :class:`~js10_env.vector.JS10VectorEnv`.
+    """
+
+    def __init__(
+        self, num_envs: int, *, workers: int, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None, **env_kwargs: Any,
+    ) -> None:  # fmt: skip
+        self._pipes: list[Any] = []
+        self._processes: list[Any] = []
+        self.closed = False
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or not 2 <= num_envs <= 4096:
+            raise ConfigError(f"num_envs must be an int in [2, 4096] for worker processes, got {num_envs!r}")
+        if isinstance(workers, bool) or not isinstance(workers, int) or not 2 <= workers <= num_envs:
+            raise ConfigError(f"workers must be an int in [2, num_envs = {num_envs}], got {workers!r}")
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self.num_envs, self.workers = num_envs, workers
+        self.sizes = arm_split(num_envs, workers)
+        self.offsets = np.cumsum([0, *self.sizes[:-1]]).tolist()
+        try:
+            self._start(env_kwargs)
+            single_obs, single_act, metadata, max_steps = self._gather()[0]
+            if max_episode_steps is not None and max_episode_steps != max_steps:
+                raise ConfigError(f"max_episode_steps must be the task's episode length {max_steps} (or None), got {max_episode_steps!r}")
+        except BaseException:
+            self.close(terminate=True)
+            raise
+        self.max_steps = max_steps
+        self.metadata = {**metadata, "autoreset_mode": self.autoreset_mode}
+        self.render_mode = None
+        self.single_observation_space, self.single_action_space = single_obs, single_act
+        self.observation_space = batch_space(single_obs, num_envs)
+        self.action_space = batch_space(single_act, num_envs)
+        self._obs = np.zeros((num_envs, *single_obs.shape), dtype=single_obs.dtype)
+        self._rewards = np.zeros(num_envs, dtype=np.float64)
+        self._terminated = np.zeros(num_envs, dtype=np.bool_)
+        self._truncated = np.zeros(num_envs, dtype=np.bool_)
+        self._ended = np.zeros(num_envs, dtype=np.bool_)
+
+    def _start(self, env_kwargs: dict[str, Any]) -> None:
+        context = mp.get_context("forkserver")
+        mode = self.autoreset_mode.value
+        for size in self.sizes:
+            parent, child = context.Pipe()
+            process = context.Process(target=_serve, args=(child, size, mode, env_kwargs), daemon=True)
+            process.start()
+            child.close()
+            self._pipes.append(parent)
+            self._processes.append(process)
+
+    # ------------------------------------------------------------------ messages
+    def _send_all(self, command: str, payloads: Sequence[Any]) -> None:
+        for w, (pipe, payload) in enumerate(zip(self._pipes, payloads, strict=True)):
+            try:
+                pipe.send((command, payload))
+            except (BrokenPipeError, OSError) as exc:
+                self._fail(w, exc)
+
+    def _gather(self, workers: Sequence[int] | None = None) -> list[Any]:
+        """Every (or the given) worker's answer, in worker order; a worker's exception re-raised
+        here after all the others have answered, so that none is left mid-message."""
+        answers, error = [], None
+        for w in range(len(self._pipes)) if workers is None else workers:
+            try:
+                status, value = self._pipes[w].recv()
+            except (EOFError, OSError) as exc:
+                self._fail(w, exc)
+            if status == "error" and error is None:
+                error = value
+            answers.append(value)
+        if error is not None:
+            raise error
+        return answers
+
+    def _fail(self, worker: int, exc: BaseException) -> NoReturn:
+        process = self._processes[worker]
+        process.join(timeout=1.0)
+        code = process.exitcode
+        self.close(terminate=True)
+        raise WorkerError(f"worker {worker} of {self.workers} (arms {self._arms(worker)}) stopped (exit code {code}); the vector env is closed") from exc
+
+    def _arms(self, worker: int) -> str:
+        start = self.offsets[worker]
+        return f"{start}..{start + self.sizes[worker] - 1}"
+
+    def _rows(self, array: np.ndarray) -> list[np.ndarray]:
+        return [array[o : o + k] for o, k in zip(self.offsets, self.sizes, strict=True)]
+
+    # ------------------------------------------------------------------ the Gymnasium vector API
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every env (or those of ``options["reset_mask"]``), with the seeds of
+        :meth:`JS10VectorEnv.reset <js10_env.vector.JS10VectorEnv.reset>`."""
+        self._check_open()
+        seeds = self._seeds(seed)  # type: ignore[arg-type]
+        mask = self._reset_mask(options)  # type: ignore[arg-type]
+        masks = [None] * self.workers if mask is None else self._rows(mask)
+        active = [w for w in range(self.workers) if masks[w] is None or masks[w].any()]  # type: ignore[union-attr]
+        payloads = [(seeds[o : o + k], masks[w]) for w, (o, k) in enumerate(zip(self.offsets, self.sizes, strict=True))]
+        for w in active:
+            self._send(w, "reset", payloads[w])
+        parts: list[list[dict[str, Any]]] = [[] for _ in range(self.num_envs)]
+        for w, (obs, worker_parts) in zip(active, self._gather(active), strict=True):
+            o = self.offsets[w]
+            self._obs[o : o + self.sizes[w]] = obs
+            parts[o : o + self.sizes[w]] = worker_parts
+        reset = np.ones(self.num_envs, dtype=np.bool_) if mask is None else mask
+        self._terminated[reset] = self._truncated[reset] = self._ended[reset] = False
+        return self._obs.copy(), batch_infos(self, parts)
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """One policy step of every arm, all workers at once; ended episodes reset per the autoreset mode."""
+        parts = self._step_parts(actions)
+        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), batch_infos(self, parts)
+
+    def step_each(self, actions: np.ndarray) -> list[tuple[np.ndarray | None, dict[str, Any]]]:
+        """:meth:`JS10VectorEnv.step_each <js10_env.vector.JS10VectorEnv.step_each>` (``same_step``
+        only; for :func:`~js10_env.vector.sb3_vec_env`)."""
+        if self.autoreset_mode != AutoresetMode.SAME_STEP:
+            raise ConfigError(f"step_each needs autoreset_mode='same_step', got {self.autoreset_mode.name.lower()!r}")
+        out: list[tuple[np.ndarray | None, dict[str, Any]]] = []
+        for env_parts in self._step_parts(actions):
+            out.append((env_parts[0]["final_obs"], env_parts[0]["final_info"]) if len(env_parts) == 2 else (None, env_parts[0]))
+        return out
+
+    def _step_parts(self, actions: np.ndarray) -> list[list[dict[str, Any]]]:
+        self._check_open()
+        arr = self._check_actions(actions)  # type: ignore[arg-type]
+        self._send_all("step", self._rows(arr))
+        parts: list[list[dict[str, Any]]] = []
+        for w, (obs, rewards, terminated, truncated, worker_parts) in enumerate(self._gather()):
+            rows = slice(self.offsets[w], self.offsets[w] + self.sizes[w])
+            self._obs[rows], self._rewards[rows], self._terminated[rows], self._truncated[rows] = obs, rewards, terminated, truncated
+            parts.extend(worker_parts)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            self._ended[:] = False
+        else:
+            np.logical_or(self._terminated, self._truncated, out=self._ended)
+        return parts
+
+    # The in-process env's checks (they read only num_envs, action_space, autoreset_mode and _ended):
+    # the whole batch is checked here before any worker steps.
+    _check_actions = JS10VectorEnv._check_actions
+    _seeds = JS10VectorEnv._seeds
+    _reset_mask = JS10VectorEnv._reset_mask
+
+    # ------------------------------------------------------------------ the arms' attributes
+    def get_attr_each(self, name: str, indices: Sequence[int]) -> list[Any]:
+        """Attribute ``name`` of each arm in ``indices`` (from its worker)."""
+        return self._per_arm("get_attr", indices, lambda local: (name, local))
+
+    def set_attr_each(self, name: str, value: Any, indices: Sequence[int]) -> None:
+        self._per_arm("set_attr", indices, lambda local: (name, value, local))
+
+    def call_each(self, name: str, indices: Sequence[int], *args: Any, **kwargs: Any) -> list[Any]:
+        """Method ``name`` of each arm in ``indices`` called with the arguments (in its worker)."""
+        return self._per_arm("call", indices, lambda local: (name, args, kwargs, local))
+
+    def _per_arm(self, command: str, indices: Sequence[int], payload: Any) -> list[Any]:
+        self._check_open()
+        order = [int(i) for i in indices]
+        if any(not 0 <= i < self.num_envs for i in order):
+            raise InputError(f"indices must be in [0, {self.num_envs}), got {order}")
+        by_worker: dict[int, list[int]] = {}
+        for i in order:
+            w = int(np.searchsorted(self.offsets, i, side="right")) - 1
+            by_worker.setdefault(w, []).append(i)
+        workers = sorted(by_worker)
+        for w in workers:
+            self._send(w, command, payload([i - self.offsets[w] for i in by_worker[w]]))
+        values: dict[int, Any] = {}
+        for w, answer in zip(workers, self._gather(workers), strict=True):
+            for i, value in zip(by_worker[w], answer or [None] * len(by_worker[w]), strict=True):
+                values[i] = value
+        return [values[i] for i in order]
+
+    # ------------------------------------------------------------------ lifetime
+    def close_extras(self, terminate: bool = False, **kwargs: Any) -> None:
+        """Ask each worker to close its arms and stop (or stop them at once with ``terminate``)."""
+        if not terminate:
+            for pipe, process in zip(self._pipes, self._processes, strict=True):
+                if process.is_alive():
+                    try:
+                        pipe.send(("close", None))
+                        if pipe.poll(10.0):
+                            pipe.recv()
+                    except (BrokenPipeError, EOFError, OSError):
+                        pass
+        for process in self._processes:
+            process.join(timeout=0 if terminate else 5.0)
+            if process.is_alive():
+                process.terminate()
+                process.join(timeout=5.0)
+        for pipe in self._pipes:
+            pipe.close()
+
+    def close(self, **kwargs: Any) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        self.close_extras(**kwargs)
+
+    def __del__(self) -> None:
+        if not getattr(self, "closed", True):
+            self.close(terminate=True)
+
+    def _send(self, worker: int, command: str, payload: Any) -> None:
+        try:
+            self._pipes[worker].send((command, payload))
+        except (BrokenPipeError, OSError) as exc:
+            self._fail(worker, exc)
+
+    def _check_open(self) -> None:
+        if self.closed:
+            raise WorkerError("this JS10ProcessVectorEnv is closed")
