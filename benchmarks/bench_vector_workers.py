@@ -6,18 +6,21 @@ variant alike), with uniform random actions drawn before the timing:
 * ``single``: one ``gym.make`` env, reset at each episode's end;
 * ``native N``: :class:`js10_env.vector.JS10VectorEnv` in this process (``gym.make_vec``);
 * ``native N, M workers``: :class:`js10_env.vector_process.JS10ProcessVectorEnv`
-  (``gym.make_vec(..., workers=M)``), N arms in M processes;
+  (``gym.make_vec(..., workers=M)``), N arms in M processes, for each M of ``--workers``;
 * ``subproc M``: SB3's ``SubprocVecEnv`` of M Monitor-wrapped envs, one per process
-  (``js10 train``'s default for ``--n-envs M``).
+  (``js10 train``'s default for ``--n-envs M``), for the first M.
 
-The vector envs are made once and stepped on (next-step autoreset); only the steps are timed.
-Run: python benchmarks/bench_vector_workers.py [--env ID ...] [--num-envs 16] [--workers 2]
+The vector envs are made once and stepped on (next-step autoreset); only the steps are timed. Last,
+the round trip between processes: SB3's ``SubprocVecEnv`` of M Pendulum-v1 envs, whose own step is
+tiny, against one Pendulum-v1 in this process.
+Run: python benchmarks/bench_vector_workers.py [--env ID ...] [--num-envs 16] [--workers 2 [3 ...]]
 [--steps 3200] [--repeats 3] [--markdown]  (``--steps``: env steps per variant and round)
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import statistics
 import time
 import warnings
@@ -50,25 +53,25 @@ def _vector_rate(envs: object, num_envs: int, steps: int, rng: np.random.Generat
     return len(actions) * num_envs / (time.perf_counter() - t)
 
 
-def measure(env_id: str, num_envs: int, workers: int, steps: int, repeats: int) -> dict[str, float]:
-    """Median env steps/s of each variant over ``repeats`` interleaved rounds."""
+def measure(env_id: str, num_envs: int, workers: list[int], steps: int, repeats: int) -> dict[str, float]:
+    """Median env steps/s of each variant over ``repeats`` interleaved rounds (a worker-process
+    variant per entry of ``workers``; SB3's SubprocVecEnv with the first)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     rng = np.random.default_rng(0)
     single = gym.make(env_id)
-    single.reset(seed=0)
     native = gym.make_vec(env_id, num_envs=num_envs)
-    native.reset(seed=0)
-    procs = gym.make_vec(env_id, num_envs=num_envs, workers=workers)
-    procs.reset(seed=0)
-    subproc = make_vec_env(env_id, n_envs=workers, seed=0, vec_env_cls=SubprocVecEnv)
+    procs = {m: gym.make_vec(env_id, num_envs=num_envs, workers=m) for m in workers}
+    subproc = make_vec_env(env_id, n_envs=workers[0], seed=0, vec_env_cls=SubprocVecEnv)
     subproc.reset()
+    for envs in (single, native, *procs.values()):
+        envs.reset(seed=0)
     variants = {
         "single": lambda: _single_rate(single, steps, rng),
         f"native {num_envs}": lambda: _vector_rate(native, num_envs, steps, rng),
-        f"native {num_envs}, {workers} workers": lambda: _vector_rate(procs, num_envs, steps, rng),
-        f"subproc {workers}": lambda: _vector_rate(subproc, workers, steps, rng, np.float32),
+        **{f"native {num_envs}, {m} workers": functools.partial(_vector_rate, envs, num_envs, steps, rng) for m, envs in procs.items()},
+        f"subproc {workers[0]}": lambda: _vector_rate(subproc, workers[0], steps, rng, np.float32),
     }
     for run in variants.values():  # warm-up
         run()
@@ -76,16 +79,40 @@ def measure(env_id: str, num_envs: int, workers: int, steps: int, repeats: int) 
     for _ in range(repeats):
         for name, run in variants.items():
             rates[name].append(run())
-    for envs in (single, native, procs, subproc):
+    for envs in (single, native, *procs.values(), subproc):
         envs.close()
     return {name: statistics.median(values) for name, values in rates.items()}
+
+
+def round_trip_us(workers: int, steps: int = 3000) -> tuple[float, float]:
+    """(µs per step of SB3's SubprocVecEnv of ``workers`` Pendulum-v1 envs, µs per step of one
+    Pendulum-v1 in this process): the cost of a round trip between processes, nearly all of the
+    first figure, since Pendulum's own step is tiny."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    rng = np.random.default_rng(0)
+    venv = make_vec_env("Pendulum-v1", n_envs=workers, seed=0, vec_env_cls=SubprocVecEnv)
+    venv.reset()
+    actions = rng.uniform(-1.0, 1.0, (steps, workers, 1)).astype(np.float32)
+    t = time.perf_counter()
+    for action in actions:
+        venv.step(action)
+    vector = (time.perf_counter() - t) / steps * 1e6
+    venv.close()
+    env = gym.make("Pendulum-v1")
+    env.reset(seed=0)
+    t = time.perf_counter()
+    for action in actions[:, 0]:
+        env.step(action)
+    return vector, (time.perf_counter() - t) / steps * 1e6
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--env", action="append", default=None)
     parser.add_argument("--num-envs", type=int, default=16)
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=int, nargs="+", default=[2], help="worker processes (one variant per value)")
     parser.add_argument("--steps", type=int, default=3200)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--markdown", action="store_true")
@@ -107,6 +134,8 @@ def main() -> None:
     else:
         for line in [header, *lines]:
             print("  ".join(line))
+    vector, single = round_trip_us(args.workers[0])
+    print(f"\nSB3 SubprocVecEnv of {args.workers[0]} Pendulum-v1 envs: {vector:.0f} us per step; one Pendulum-v1 in this process: {single:.0f} us per step")
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ the same rollout per update (the YAML's n_steps x 2 envs is 2048 for FreeMotion-
 is the YAML's.
 
 Run: python benchmarks/train_time_split.py [--env JS10/FreeMotion-v1] [--timesteps 16384]
-     [--n-envs 2] [--vec native] [--samples-per-update S] [--markdown]
+     [--n-envs 2] [--vec native|native-workers|dummy|subproc] [--samples-per-update S] [--torch-threads N] [--markdown]
 """
 
 from __future__ import annotations
@@ -72,11 +72,14 @@ def main() -> None:
     parser.add_argument("--env", action="append", help="env id (repeatable; default JS10/FreeMotion-v1 and JS10/Polishing-v1)")
     parser.add_argument("--timesteps", type=int, default=16384)
     parser.add_argument("--n-envs", type=int, default=2)
-    parser.add_argument("--vec", default="native", choices=("native", "dummy", "subproc"))
+    parser.add_argument("--vec", default="native", choices=("native", "native-workers", "dummy", "subproc"))
     parser.add_argument("--samples-per-update", type=int, default=None, help="n_steps x n_envs (default: the YAML's n_steps)")
+    parser.add_argument("--torch-threads", type=int, default=None, help="torch.set_num_threads (default: torch's; js10 train's default is 1)")
     parser.add_argument("--markdown", action="store_true")
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
+    if args.torch_threads:
+        torch.set_num_threads(args.torch_threads)
     rows = []
     for env_id in args.env or ["JS10/FreeMotion-v1", "JS10/Polishing-v1"]:
         m = measure(env_id, args.timesteps, args.n_envs, args.vec, samples_per_update=args.samples_per_update)

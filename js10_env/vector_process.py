@@ -7,8 +7,8 @@ arms with :class:`~js10_env.vector.JS10VectorEnv`, behind one Gymnasium vector e
 
 Gymnasium's ``AsyncVectorEnv`` and SB3's ``SubprocVecEnv`` run one env per process, so each env
 step pays a round trip between processes. On the 2-core machine of docs/speed.md that round trip
-is about 350 µs (SB3's ``SubprocVecEnv`` of two Pendulum-v1 envs, whose own step is some 20 µs),
-most of an env step here. With k arms per process a round trip carries k env steps.
+took 300-470 µs (SB3's ``SubprocVecEnv`` of two Pendulum-v1 envs, whose own step is some 17 µs),
+about as long as an env step here. With k arms per process a round trip carries k env steps.
 
 Env i is arm i of the whole batch: the same seeds (``seed + i``), the same actions and so the same
 episodes, observations, rewards, flags and batched infos as :class:`~js10_env.vector.JS10VectorEnv`
