@@ -25,6 +25,7 @@ Workers start by ``forkserver`` (safe beside threads) and import the package the
 from __future__ import annotations
 
 import multiprocessing as mp
+import signal
 import traceback
 from collections.abc import Sequence
 from typing import Any, NoReturn
@@ -42,7 +43,9 @@ class WorkerError(Js10Error, RuntimeError):
 
 
 def _serve(conn: Any, num_envs: int, autoreset_mode: str, env_kwargs: dict[str, Any]) -> None:
-    """A worker's loop: build the arms, then answer (command, payload) messages until ``close``."""
+    """A worker's loop: build the arms, then answer (command, payload) messages until ``close``.
+    Ctrl-C is this process's parent's to handle (it closes the env), so the worker ignores it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         vec = JS10VectorEnv(num_envs, autoreset_mode=autoreset_mode, **env_kwargs)
         first = vec.envs[0]
@@ -53,7 +56,7 @@ def _serve(conn: Any, num_envs: int, autoreset_mode: str, env_kwargs: dict[str, 
     while True:
         try:
             command, payload = conn.recv()
-        except (EOFError, KeyboardInterrupt):
+        except EOFError:  # the parent is gone
             break
         if command == "close":
             vec.close()
@@ -136,7 +139,7 @@ class JS10ProcessVectorEnv(VectorEnv):
         self.offsets = np.cumsum([0, *self.sizes[:-1]]).tolist()
         try:
             self._start(env_kwargs)
-            single_obs, single_act, metadata, max_steps = self._gather()[0]
+            single_obs, single_act, metadata, max_steps = self._first_answers()
             if max_episode_steps is not None and max_episode_steps != max_steps:
                 raise ConfigError(f"max_episode_steps must be the task's episode length {max_steps} (or None), got {max_episode_steps!r}")
         except BaseException:
@@ -154,6 +157,17 @@ class JS10ProcessVectorEnv(VectorEnv):
         self._truncated = np.zeros(num_envs, dtype=np.bool_)
         self._ended = np.zeros(num_envs, dtype=np.bool_)
 
+    def _first_answers(self) -> tuple[Any, ...]:
+        """Each worker's answer once its arms are built (the spaces, metadata and episode length)."""
+        answers, error = [], None
+        for w in range(self.workers):
+            status, value = self._receive(w)
+            error = error or (value if status == "error" else None)
+            answers.append(value)
+        if error is not None:
+            raise error
+        return answers[0]
+
     def _start(self, env_kwargs: dict[str, Any]) -> None:
         context = mp.get_context("forkserver")
         mode = self.autoreset_mode.value
@@ -166,28 +180,41 @@ class JS10ProcessVectorEnv(VectorEnv):
             self._processes.append(process)
 
     # ------------------------------------------------------------------ messages
-    def _send_all(self, command: str, payloads: Sequence[Any]) -> None:
-        for w, (pipe, payload) in enumerate(zip(self._pipes, payloads, strict=True)):
-            try:
-                pipe.send((command, payload))
-            except (BrokenPipeError, OSError) as exc:
-                self._fail(w, exc)
-
-    def _gather(self, workers: Sequence[int] | None = None) -> list[Any]:
-        """Every (or the given) worker's answer, in worker order; a worker's exception re-raised
-        here after all the others have answered, so that none is left mid-message."""
+    def _exchange(self, command: str, payloads: dict[int, Any]) -> list[Any]:
+        """Send each worker of ``payloads`` its ``(command, payload)``, then take their answers in
+        worker order. A worker's exception is raised after every worker has answered, so no
+        answer is left in a pipe. Anything else that stops the exchange midway (Ctrl-C here, a
+        dead worker) would leave answers unread: the env is closed and its workers stopped."""
+        workers = sorted(payloads)
         answers, error = [], None
-        for w in range(len(self._pipes)) if workers is None else workers:
-            try:
-                status, value = self._pipes[w].recv()
-            except (EOFError, OSError) as exc:
-                self._fail(w, exc)
-            if status == "error" and error is None:
-                error = value
-            answers.append(value)
+        try:
+            for w in workers:
+                self._send(w, command, payloads[w])
+            for w in workers:
+                status, value = self._receive(w)
+                if status == "error" and error is None:
+                    error = value
+                answers.append(value)
+        except WorkerError:
+            raise
+        except BaseException:
+            self.close(terminate=True)
+            raise
         if error is not None:
             raise error
         return answers
+
+    def _send(self, worker: int, command: str, payload: Any) -> None:
+        try:
+            self._pipes[worker].send((command, payload))
+        except (BrokenPipeError, OSError) as exc:
+            self._fail(worker, exc)
+
+    def _receive(self, worker: int) -> tuple[str, Any]:
+        try:
+            return self._pipes[worker].recv()
+        except (EOFError, OSError) as exc:
+            self._fail(worker, exc)
 
     def _fail(self, worker: int, exc: BaseException) -> NoReturn:
         process = self._processes[worker]
@@ -212,11 +239,9 @@ class JS10ProcessVectorEnv(VectorEnv):
         mask = self._reset_mask(options)  # type: ignore[arg-type]
         masks = [None] * self.workers if mask is None else self._rows(mask)
         active = [w for w in range(self.workers) if masks[w] is None or masks[w].any()]  # type: ignore[union-attr]
-        payloads = [(seeds[o : o + k], masks[w]) for w, (o, k) in enumerate(zip(self.offsets, self.sizes, strict=True))]
-        for w in active:
-            self._send(w, "reset", payloads[w])
+        payloads = {w: (seeds[self.offsets[w] : self.offsets[w] + self.sizes[w]], masks[w]) for w in active}
         parts: list[list[dict[str, Any]]] = [[] for _ in range(self.num_envs)]
-        for w, (obs, worker_parts) in zip(active, self._gather(active), strict=True):
+        for w, (obs, worker_parts) in zip(active, self._exchange("reset", payloads), strict=True):
             o = self.offsets[w]
             self._obs[o : o + self.sizes[w]] = obs
             parts[o : o + self.sizes[w]] = worker_parts
@@ -242,9 +267,9 @@ class JS10ProcessVectorEnv(VectorEnv):
     def _step_parts(self, actions: np.ndarray) -> list[list[dict[str, Any]]]:
         self._check_open()
         arr = self._check_actions(actions)  # type: ignore[arg-type]
-        self._send_all("step", self._rows(arr))
         parts: list[list[dict[str, Any]]] = []
-        for w, (obs, rewards, terminated, truncated, worker_parts) in enumerate(self._gather()):
+        answers = self._exchange("step", dict(enumerate(self._rows(arr))))
+        for w, (obs, rewards, terminated, truncated, worker_parts) in enumerate(answers):
             rows = slice(self.offsets[w], self.offsets[w] + self.sizes[w])
             self._obs[rows], self._rewards[rows], self._terminated[rows], self._truncated[rows] = obs, rewards, terminated, truncated
             parts.extend(worker_parts)
@@ -282,10 +307,9 @@ class JS10ProcessVectorEnv(VectorEnv):
             w = int(np.searchsorted(self.offsets, i, side="right")) - 1
             by_worker.setdefault(w, []).append(i)
         workers = sorted(by_worker)
-        for w in workers:
-            self._send(w, command, payload([i - self.offsets[w] for i in by_worker[w]]))
+        answers = self._exchange(command, {w: payload([i - self.offsets[w] for i in by_worker[w]]) for w in workers})
         values: dict[int, Any] = {}
-        for w, answer in zip(workers, self._gather(workers), strict=True):
+        for w, answer in zip(workers, answers, strict=True):
             for i, value in zip(by_worker[w], answer or [None] * len(by_worker[w]), strict=True):
                 values[i] = value
         return [values[i] for i in order]
@@ -319,12 +343,6 @@ class JS10ProcessVectorEnv(VectorEnv):
     def __del__(self) -> None:
         if not getattr(self, "closed", True):
             self.close(terminate=True)
-
-    def _send(self, worker: int, command: str, payload: Any) -> None:
-        try:
-            self._pipes[worker].send((command, payload))
-        except (BrokenPipeError, OSError) as exc:
-            self._fail(worker, exc)
 
     def _check_open(self) -> None:
         if self.closed:

@@ -203,3 +203,30 @@ def test_js10_train_native_workers_trains_the_same_model_as_native(tmp_path, mon
     want, got = models["native"].policy.state_dict(), models["native-workers"].policy.state_dict()
     assert list(got) == list(want)
     assert all(torch.equal(got[k], want[k]) for k in want)
+
+
+def test_ctrl_c_goes_to_this_process_and_closes_the_env_midway(monkeypatch) -> None:  # noqa: ANN001
+    """A SIGINT sent to a worker is ignored (Ctrl-C is the parent's to handle); a KeyboardInterrupt
+    here between sending a step and reading every answer closes the env and stops the workers,
+    since answers would be left in the pipes."""
+    import os
+    import signal
+
+    envs = JS10ProcessVectorEnv(2, workers=2, task="FreeMotion")
+    envs.reset(seed=0)
+    os.kill(envs._processes[0].pid, signal.SIGINT)
+    envs.step(np.zeros(envs.action_space.shape))  # the worker is still there and answers
+    assert envs._processes[0].is_alive()
+    original = envs._receive
+
+    def interrupted(worker: int) -> tuple:
+        if worker == 1:
+            raise KeyboardInterrupt
+        return original(worker)
+
+    monkeypatch.setattr(envs, "_receive", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        envs.step(np.zeros(envs.action_space.shape))
+    assert envs.closed and not any(p.is_alive() for p in envs._processes)
+    with pytest.raises(WorkerError, match="closed"):
+        envs.step(np.zeros(envs.action_space.shape))
