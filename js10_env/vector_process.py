@@ -92,14 +92,15 @@ def _answer(vec: JS10VectorEnv, command: str, payload: Any) -> Any:
 
 
 def _portable(exc: BaseException) -> BaseException:
-    """``exc`` with the worker's traceback in a note, if it pickles; else a RuntimeError naming it."""
+    """``exc`` with the worker's traceback in a note, if it survives pickling both ways; else a
+    RuntimeError that names it and carries the traceback."""
     import pickle
 
     text = "".join(traceback.format_exception(exc))
     try:
-        pickle.dumps(exc)
+        pickle.loads(pickle.dumps(exc))
     except Exception:  # noqa: BLE001
-        return RuntimeError(f"in a worker: {type(exc).__name__}: {exc}\n{text}")
+        return RuntimeError(f"in a JS10ProcessVectorEnv worker: {type(exc).__name__}: {exc}\n{text}")
     exc.add_note(f"raised in a JS10ProcessVectorEnv worker:\n{text}")
     return exc
 

@@ -230,3 +230,25 @@ def test_ctrl_c_goes_to_this_process_and_closes_the_env_midway(monkeypatch) -> N
     assert envs.closed and not any(p.is_alive() for p in envs._processes)
     with pytest.raises(WorkerError, match="closed"):
         envs.step(np.zeros(envs.action_space.shape))
+
+
+class Stubborn(Exception):
+    """Pickles (a module-level class) but does not unpickle: its two required arguments are not its args."""
+
+    def __init__(self, code: int, where: str) -> None:
+        super().__init__(f"{code} at {where}")
+
+
+def test_an_exception_that_does_not_unpickle_comes_back_as_a_runtime_error() -> None:
+    import pickle
+
+    from js10_env.vector_process import _portable
+
+    pickle.dumps(Stubborn(3, "arm 1"))  # the dumps half works
+    try:
+        raise Stubborn(3, "arm 1")
+    except Stubborn as exc:
+        portable = _portable(exc)
+    assert type(portable) is RuntimeError and "Stubborn: 3 at arm 1" in str(portable) and "Traceback" in str(portable)
+    kept = _portable(ConfigError("frame_skip must be >= 1"))
+    assert type(kept) is ConfigError and "worker" in kept.__notes__[0]
