@@ -31,6 +31,7 @@ the posture gain off.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -189,8 +190,23 @@ class ActionCodec:
             scale = np.full(self.space.shape, float(scale))
         if scale.shape != self.space.shape or not np.all(np.isfinite(scale)) or np.any(scale < 0) or np.any(scale > 2):
             raise ConfigError(f"residual_scale must be one value or {self.space.shape[0]} values in [0, 2], got {config.residual_scale!r}")
-        base = config.residual_base
-        return scale.copy(), (self.action_for(**base).astype(np.float64) if base is not None else None)
+        return scale.copy(), self._residual_base(config.residual_base)
+
+    def _residual_base(self, base: dict[str, Any] | None) -> np.ndarray | None:
+        """``action_for(**base)`` as float64, with the keys checked against ``action_for``'s arguments
+        and any bad value refused naming ``residual_base``."""
+        if base is None:
+            return None
+        allowed = list(inspect.signature(self.action_for).parameters)
+        unknown = [k for k in base if k not in allowed]
+        if unknown:
+            raise ConfigError(f"residual_base's keys must be action_for's arguments {allowed}, got unknown {unknown}")
+        if "kp" not in base:
+            raise ConfigError(f"residual_base must give 'kp' (action_for's stiffness, 1/s^2), got {base!r}")
+        try:
+            return self.action_for(**base).astype(np.float64)
+        except ConfigError as exc:
+            raise ConfigError(f"residual_base: {exc}") from exc
 
     def action_for(
         self, kp: float, damping_ratio: float = 1.0, kd_approach: float = 0.0, kd_contact: float = 0.0, approach_threshold: float | None = None,

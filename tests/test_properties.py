@@ -282,10 +282,24 @@ def test_clearance_reward_distance_is_a_number_in_its_range_for_obstacle_circlin
     _short_episode(env, seed=data.draw(st.integers(0, 2**31 - 1), label="seed"))
 
 
-@pytest.mark.xfail(strict=True, reason="residual_base's keys are not checked: action_for(**residual_base) raises TypeError (actions.py/config.py)")
-def test_unknown_residual_base_key_is_refused_naming_it() -> None:
-    with _raises_naming(ConfigError, "residual_base"):
-        JS10Env(residual_base={"kp": 400.0, "stiffness": 1.0})
+@pytest.mark.parametrize(
+    ("base", "match"),
+    [
+        ({"kp": 400.0, "stiffness": 1.0}, "unknown ['stiffness']"),
+        ({1: 400.0}, "unknown [1]"),
+        ({"damping_ratio": 1.0}, "must give 'kp'"),
+        ({"kp": -1.0}, "kp must be within"),
+        ({"kp": float("nan")}, "kp must be within"),
+        ({"kp": 400.0, "damping_ratio": 9.0}, "damping_ratio must be within"),
+    ],
+)
+def test_bad_residual_base_is_refused_naming_it(base: dict, match: str) -> None:
+    """An unknown key, a missing kp or a bad value of residual_base raises ConfigError naming
+    residual_base (not action_for's TypeError)."""
+    with pytest.raises(ConfigError, match=re.escape("residual_base")) as raised:
+        JS10Env(residual_base=base)
+    assert match in str(raised.value)
+    JS10Env(residual_base={"kp": 400.0, "damping_ratio": 1.0}).close()  # a good one still builds
 
 
 def _good_env_value(name: str, options: dict[str, Any], data: st.DataObject) -> Any:
