@@ -252,3 +252,56 @@ def test_an_exception_that_does_not_unpickle_comes_back_as_a_runtime_error() -> 
     assert type(portable) is RuntimeError and "Stubborn: 3 at arm 1" in str(portable) and "Traceback" in str(portable)
     kept = _portable(ConfigError("frame_skip must be >= 1"))
     assert type(kept) is ConfigError and "worker" in kept.__notes__[0]
+
+
+PACK_CASES = {
+    "the common step": [[{"reward_a": -0.5 * i, "reward_b": 1e-3, "is_success": i == 2, "n": i}] for i in range(4)],
+    "numpy floats": [[{"r": np.float64(i) / 3}] for i in range(4)],
+    "a later arm's bool in a float key": [[{"r": 0.25}], [{"r": 1.5}], [{"r": True}], [{"r": -1.5}]],
+    "an episode's end in one arm": [
+        [{"r": 1.0}],
+        [{"r": 2.0, "episode_metrics": {"m": 3.0}}],
+        [{"r": 3.0}],
+        [{"r": 4.0}],
+    ],
+    "keys in another order": [[{"a": 1.0, "b": 2.0}], [{"a": 1.0, "b": 2.0}], [{"b": 3.0, "a": 4.0}], [{"a": 0.0, "b": 0.0}]],
+    "same_step: final and reset infos": [
+        [{"r": 1.0}],
+        [{"final_obs": np.zeros(2), "final_info": {"r": 2.0}}, {"task": "FreeMotion"}],
+        [{"r": 1.0}],
+        [{"r": 1.0}],
+    ],
+    "no info keys": [[{}] for _ in range(4)],
+}
+
+
+@pytest.mark.parametrize("case", list(PACK_CASES))
+@pytest.mark.parametrize("split", [1, 2, 3])
+def test_packed_infos_merge_to_the_batched_infos_of_all_the_dicts(case: str, split: int) -> None:
+    """Four arms split between two workers at ``split``: each worker's pack_infos, merged, equal
+    batch_infos over all four arms' dicts (the in-process env's infos, whose own test holds them to
+    Gymnasium's ``_add_info``), and unpack_infos gives back each dict with its values' types."""
+    from js10_env.vector import batch_infos
+    from js10_env.vector_process import merge_infos, pack_infos, unpack_infos
+
+    parts = PACK_CASES[case]
+    vec = JS10VectorEnv(len(parts), task="FreeMotion")
+    packed = [pack_infos(parts[:split]), pack_infos(parts[split:])]
+    _assert_same(merge_infos(vec, packed), batch_infos(vec, parts))
+    rebuilt = [env_parts for p in packed for env_parts in unpack_infos(p)]
+    for got, want in zip(rebuilt, parts, strict=True):
+        assert len(got) == len(want)
+        for g, w in zip(got, want, strict=True):
+            assert list(g) == list(w) and all(type(g[k]) is type(w[k]) for k in w)
+            _assert_same({k: v for k, v in g.items() if k != "final_obs"}, {k: v for k, v in w.items() if k != "final_obs"}, case)
+    vec.close()
+    if case == "the common step":
+        assert all(form == "arrays" for form, _ in packed)
+
+
+def test_infos_that_do_not_fit_an_array_go_as_dicts() -> None:
+    from js10_env.vector_process import pack_infos
+
+    assert pack_infos([[{"n": 1}], [{"n": 2**70}]])[0] == "parts"  # beyond int64
+    assert pack_infos([[{"r": 1.0}], [{"r": np.float32(2.0)}]])[0] == "parts"  # not one type
+    assert pack_infos([[{"r": 1.0}], [{"r": 2.0}]])[0] == "arrays"
