@@ -10,7 +10,8 @@ variant alike), with uniform random actions drawn before the timing:
 * ``subproc M``: SB3's ``SubprocVecEnv`` of M Monitor-wrapped envs, one per process
   (``js10 train``'s default for ``--n-envs M``), for the first M.
 
-The vector envs are made once and stepped on (next-step autoreset); only the steps are timed. Last,
+The vector envs are made once and stepped on (next-step autoreset); only the steps are timed. For
+the worker variants it also prints this process's CPU time per vector step. Last,
 the round trip between processes: SB3's ``SubprocVecEnv`` of M Pendulum-v1 envs, whose own step is
 tiny, against one Pendulum-v1 in this process.
 Run: python benchmarks/bench_vector_workers.py [--env ID ...] [--num-envs 16] [--workers 2 [3 ...]]
@@ -42,15 +43,23 @@ def _single_rate(env: gym.Env, steps: int, rng: np.random.Generator) -> float:
     return steps / (time.perf_counter() - t)
 
 
-def _vector_rate(envs: object, num_envs: int, steps: int, rng: np.random.Generator, dtype: type = np.float64) -> float:
-    """Env steps/s of a Gymnasium or SB3 vector env stepped ``steps // num_envs`` times."""
+PARENT_CPU_US: dict[str, list[float]] = {}
+"""This process's CPU time per vector step (µs) of each worker variant, per round (``time.process_time``)."""
+
+
+def _vector_rate(envs: object, num_envs: int, steps: int, rng: np.random.Generator, dtype: type = np.float64, cpu_key: str | None = None) -> float:
+    """Env steps/s of a Gymnasium or SB3 vector env stepped ``steps // num_envs`` times (and, with
+    ``cpu_key``, this process's CPU time per step into :data:`PARENT_CPU_US`)."""
     shape = envs.action_space.shape  # type: ignore[attr-defined]
     batch = shape if len(shape) == 2 else (num_envs, *shape)  # SB3's action_space is one env's
     actions = rng.uniform(-1.0, 1.0, (max(1, steps // num_envs), *batch)).astype(dtype)
-    t = time.perf_counter()
+    cpu, t = time.process_time(), time.perf_counter()
     for action in actions:
         envs.step(action)  # type: ignore[attr-defined]
-    return len(actions) * num_envs / (time.perf_counter() - t)
+    wall = time.perf_counter() - t
+    if cpu_key is not None:
+        PARENT_CPU_US.setdefault(cpu_key, []).append((time.process_time() - cpu) / len(actions) * 1e6)
+    return len(actions) * num_envs / wall
 
 
 def measure(env_id: str, num_envs: int, workers: list[int], steps: int, repeats: int) -> dict[str, float]:
@@ -70,7 +79,10 @@ def measure(env_id: str, num_envs: int, workers: list[int], steps: int, repeats:
     variants = {
         "single": lambda: _single_rate(single, steps, rng),
         f"native {num_envs}": lambda: _vector_rate(native, num_envs, steps, rng),
-        **{f"native {num_envs}, {m} workers": functools.partial(_vector_rate, envs, num_envs, steps, rng) for m, envs in procs.items()},
+        **{
+            f"native {num_envs}, {m} workers": functools.partial(_vector_rate, envs, num_envs, steps, rng, cpu_key=f"{env_id}, {m} workers")
+            for m, envs in procs.items()
+        },
         f"subproc {workers[0]}": lambda: _vector_rate(subproc, workers[0], steps, rng, np.float32),
     }
     for run in variants.values():  # warm-up
@@ -134,6 +146,9 @@ def main() -> None:
     else:
         for line in [header, *lines]:
             print("  ".join(line))
+    print("\nthis process's CPU time per vector step (median over the rounds, warm-up included):")
+    for key, values in PARENT_CPU_US.items():
+        print(f"  {key}: {statistics.median(values):.0f} us")
     vector, single = round_trip_us(args.workers[0])
     print(f"\nSB3 SubprocVecEnv of {args.workers[0]} Pendulum-v1 envs: {vector:.0f} us per step; one Pendulum-v1 in this process: {single:.0f} us per step")
 
