@@ -13,10 +13,8 @@ about as long as an env step here. With k arms per process a round trip carries 
 Env i is arm i of the whole batch: the same seeds (``seed + i``), the same actions and so the same
 episodes, observations, rewards, flags and batched infos as :class:`~js10_env.vector.JS10VectorEnv`
 with the same arguments, to the bit (each arm is the same :class:`~js10_env.env.JS10Env` in
-another process). In the common step each worker packs its arms' infos into an array per key, and
-this process concatenates them (:func:`pack_infos`, :func:`merge_infos`); otherwise (an episode's
-end, same_step's final infos) the workers send the info dicts and this process batches them for all
-N (:func:`~js10_env.vector.batch_infos`). Either way the infos are those of the in-process env.
+another process). The workers return their arms' info dicts unbatched, and this process batches
+them for all N (:func:`~js10_env.vector.batch_infos`).
 
 The batch of actions is checked here, whole, before any worker steps (a bad row would otherwise
 leave the workers out of step). An exception in a worker is raised here as the same exception (with
@@ -37,7 +35,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from js10_env.errors import ConfigError, InputError, Js10Error
-from js10_env.vector import _SCALAR_INFO_TYPES, JS10VectorEnv, _autoreset_mode, batch_infos
+from js10_env.vector import JS10VectorEnv, _autoreset_mode, batch_infos
 
 
 class WorkerError(Js10Error, RuntimeError):
@@ -74,7 +72,7 @@ def _answer(vec: JS10VectorEnv, command: str, payload: Any) -> Any:
     """One command of the worker protocol on its arms."""
     if command == "step":
         parts = vec.step_parts(payload)
-        return vec._obs, vec._rewards, vec._terminated, vec._truncated, pack_infos(parts)
+        return vec._obs, vec._rewards, vec._terminated, vec._truncated, parts
     if command == "reset":
         seeds, mask = payload
         parts = vec.reset_parts(seeds, mask)
@@ -105,62 +103,6 @@ def _portable(exc: BaseException) -> BaseException:
         return RuntimeError(f"in a JS10ProcessVectorEnv worker: {type(exc).__name__}: {exc}\n{text}")
     exc.add_note(f"raised in a JS10ProcessVectorEnv worker:\n{text}")
     return exc
-
-
-_PACKABLE = _SCALAR_INFO_TYPES
-"""The info value types a worker packs into arrays (those ``batch_infos``'s fast path batches)."""
-
-
-def pack_infos(parts: list[list[dict[str, Any]]]) -> tuple[str, Any]:
-    """A worker's info dicts for the trip to the parent: ``("arrays", (keys, types, arrays))`` where
-    every arm has one info with the same keys and each key's values are all of one packable type
-    (the common step), else ``("parts", parts)``. Packed, the parent concatenates the workers'
-    arrays instead of batching N dicts; :func:`unpack_infos` rebuilds the dicts exactly."""
-    first = parts[0][0] if parts and len(parts[0]) == 1 else None
-    if first is None:
-        return "parts", parts
-    keys = list(first)
-    if not keys or not all(len(p) == 1 and list(p[0]) == keys for p in parts):
-        return "parts", parts
-    types = [type(first[k]) for k in keys]
-    if not all(t in _PACKABLE for t in types):
-        return "parts", parts
-    for key, kind in zip(keys, types, strict=True):
-        if not all(type(p[0][key]) is kind for p in parts):
-            return "parts", parts
-    try:
-        arrays = [np.array([p[0][k] for p in parts], dtype=t) for k, t in zip(keys, types, strict=True)]
-    except (OverflowError, ValueError, TypeError):  # an int beyond int64, say
-        return "parts", parts
-    return "arrays", (keys, types, arrays)
-
-
-def unpack_infos(packed: tuple[str, Any]) -> list[list[dict[str, Any]]]:
-    """The info dicts :func:`pack_infos` packed, each value of its original type again."""
-    form, content = packed
-    if form == "parts":
-        return content
-    keys, types, arrays = content
-    columns = [[kind(v) for v in array.tolist()] for kind, array in zip(types, arrays, strict=True)]
-    return [[dict(zip(keys, row, strict=True))] for row in zip(*columns, strict=True)]
-
-
-def merge_infos(vector_env: VectorEnv, packed: list[tuple[str, Any]]) -> dict[str, Any]:
-    """Gymnasium's batched infos of all the workers' arms, the same as
-    :func:`~js10_env.vector.batch_infos` over their info dicts in order: the workers' arrays
-    concatenated where every worker packed the same keys with the same types, else the dicts
-    rebuilt and batched."""
-    forms = {form for form, _ in packed}
-    if forms == {"arrays"}:
-        keys, types = packed[0][1][0], packed[0][1][1]
-        if all(content[0] == keys and content[1] == types for _, content in packed):
-            n = sum(len(content[2][0]) for _, content in packed)
-            infos: dict[str, Any] = {}
-            for j, key in enumerate(keys):
-                infos[key] = np.concatenate([content[2][j] for _, content in packed])
-                infos[f"_{key}"] = np.ones(n, dtype=np.bool_)
-            return infos
-    return batch_infos(vector_env, [env_parts for p in packed for env_parts in unpack_infos(p)])
 
 
 def arm_split(num_envs: int, workers: int) -> list[int]:
@@ -310,8 +252,8 @@ class JS10ProcessVectorEnv(VectorEnv):
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One policy step of every arm, all workers at once; ended episodes reset per the autoreset mode."""
-        infos = merge_infos(self, self._step_packed(actions))
-        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), infos
+        parts = self._step_parts(actions)
+        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), batch_infos(self, parts)
 
     def step_each(self, actions: np.ndarray) -> list[tuple[np.ndarray | None, dict[str, Any]]]:
         """:meth:`JS10VectorEnv.step_each <js10_env.vector.JS10VectorEnv.step_each>` (``same_step``
@@ -319,25 +261,24 @@ class JS10ProcessVectorEnv(VectorEnv):
         if self.autoreset_mode != AutoresetMode.SAME_STEP:
             raise ConfigError(f"step_each needs autoreset_mode='same_step', got {self.autoreset_mode.name.lower()!r}")
         out: list[tuple[np.ndarray | None, dict[str, Any]]] = []
-        for env_parts in (env_parts for packed in self._step_packed(actions) for env_parts in unpack_infos(packed)):
+        for env_parts in self._step_parts(actions):
             out.append((env_parts[0]["final_obs"], env_parts[0]["final_info"]) if len(env_parts) == 2 else (None, env_parts[0]))
         return out
 
-    def _step_packed(self, actions: np.ndarray) -> list[tuple[str, Any]]:
-        """The step's exchange: the batch arrays filled, and each worker's packed infos (:func:`pack_infos`)."""
+    def _step_parts(self, actions: np.ndarray) -> list[list[dict[str, Any]]]:
         self._check_open()
         arr = self._check_actions(actions)  # type: ignore[arg-type]
-        packed: list[tuple[str, Any]] = []
+        parts: list[list[dict[str, Any]]] = []
         answers = self._exchange("step", dict(enumerate(self._rows(arr))))
-        for w, (obs, rewards, terminated, truncated, infos) in enumerate(answers):
+        for w, (obs, rewards, terminated, truncated, worker_parts) in enumerate(answers):
             rows = slice(self.offsets[w], self.offsets[w] + self.sizes[w])
             self._obs[rows], self._rewards[rows], self._terminated[rows], self._truncated[rows] = obs, rewards, terminated, truncated
-            packed.append(infos)
+            parts.extend(worker_parts)
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
             self._ended[:] = False
         else:
             np.logical_or(self._terminated, self._truncated, out=self._ended)
-        return packed
+        return parts
 
     # The in-process env's checks (they read only num_envs, action_space, autoreset_mode and _ended):
     # the whole batch is checked here before any worker steps.
