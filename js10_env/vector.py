@@ -1,10 +1,11 @@
 """A native vector env: N JS10 arms stepped in one process, with Gymnasium 1.x vector semantics.
 
-Registered as every id's ``vector_entry_point``, so ::
+:func:`make_vector_env` is every id's ``vector_entry_point``, so ::
 
     envs = gym.make_vec("JS10/Polishing-v1", num_envs=16)  # vectorization_mode="vector_entry_point"
 
-builds a :class:`JS10VectorEnv`: N :class:`~js10_env.env.JS10Env` (each with its own MuJoCo model
+builds a :class:`JS10VectorEnv` (with ``workers=M``, the same arms in M processes:
+:class:`~js10_env.vector_process.JS10ProcessVectorEnv`): N :class:`~js10_env.env.JS10Env` (each with its own MuJoCo model
 and data, since a ``-v1`` plant is drawn into the model per episode) stepped one after another,
 with no per-env Gymnasium wrappers, batched observations, rewards and flags in preallocated arrays,
 and Gymnasium's batched ``infos`` (a key per info entry with its ``_key`` mask; ``episode_metrics``
