@@ -40,6 +40,7 @@ import gymnasium as gym
 import numpy as np
 import pinocchio as pin
 
+from js10_env import _libm
 from js10_env.config import EnvConfig
 from js10_env.control.osc import ForceTarget
 from js10_env.errors import ConfigError, InputError
@@ -342,10 +343,8 @@ class ActionCodec:
         command.target_rotation = pin.exp3(rotation_offset) @ task.rotation if rotation_offset.any() else task.rotation
         if self.variable:
             lo, hi = self.log_k
-            span = hi - lo
             kp = self.nominal_kp.copy()
-            # element by element through the C library (see js10_env._libm), numpy's order of operations
-            kp[axes] = [math.exp(lo + (v + 1.0) * 0.5 * span) for v in a[k : 2 * k].tolist()]
+            kp[axes] = _libm.exp(lo + (a[k : 2 * k] + 1.0) * 0.5 * (hi - lo))
             zlo, zhi = self.zeta_range
             zeta = zlo + (float(a[2 * k]) + 1.0) * 0.5 * (zhi - zlo)
             # within the bounds by construction (a is finite and clipped to [-1, 1]); one ratio for every axis

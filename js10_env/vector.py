@@ -67,21 +67,8 @@ class JS10VectorEnv(VectorEnv):
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.envs: list[JS10Env] = [JS10Env(**env_kwargs) for _ in range(num_envs)]
         first = self.envs[0]
-        if max_episode_steps is not None and max_episode_steps != first.max_steps:
-            raise ConfigError(f"max_episode_steps must be the task's episode length {first.max_steps} (or None), got {max_episode_steps!r}")
-        self.num_envs = num_envs
-        self.metadata = {**first.metadata, "autoreset_mode": self.autoreset_mode}
-        self.render_mode = None
-        self.single_observation_space = first.observation_space
-        self.single_action_space = first.action_space
-        self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self.action_space = batch_space(self.single_action_space, num_envs)
-        self._obs = np.zeros((num_envs, *self.single_observation_space.shape), dtype=self.single_observation_space.dtype)
-        self._rewards = np.zeros(num_envs, dtype=np.float64)
-        self._terminated = np.zeros(num_envs, dtype=np.bool_)
-        self._truncated = np.zeros(num_envs, dtype=np.bool_)
-        self._ended = np.zeros(num_envs, dtype=np.bool_)
-        """The envs whose episode ended in the last step (next_step: reset at the next one)."""
+        check_episode_length(max_episode_steps, first.max_steps)
+        init_batch(self, num_envs, first.observation_space, first.action_space, first.metadata)
 
     # ------------------------------------------------------------------ the Gymnasium vector API
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -143,17 +130,8 @@ class JS10VectorEnv(VectorEnv):
         """A ``same_step`` step that keeps the per-env infos apart (for :func:`sb3_vec_env`): per env,
         (the ended episode's final observation or None, the step's info). The batch arrays hold the
         observations after any reset."""
-        if self.autoreset_mode != AutoresetMode.SAME_STEP:
-            raise ConfigError(f"step_each needs autoreset_mode='same_step', got {self.autoreset_mode.name.lower()!r}")
-        actions = self._prepare(actions)
-        out: list[tuple[np.ndarray | None, dict[str, Any]]] = []
-        for i in range(self.num_envs):
-            parts = self._step_one(i, actions[i])
-            if len(parts) == 2:
-                out.append((parts[0]["final_obs"], parts[0]["final_info"]))
-            else:
-                out.append((None, parts[0]))
-        return out
+        check_same_step(self)
+        return [final_and_info(parts) for parts in self.step_parts(actions)]
 
     # ------------------------------------------------------------------ the arms' attributes
     def get_attr_each(self, name: str, indices: Sequence[int]) -> list[Any]:
@@ -211,6 +189,40 @@ class JS10VectorEnv(VectorEnv):
             ended = ", ".join(map(str, np.flatnonzero(self._ended)))
             raise InputError(f"env {ended}'s episode ended: reset it (reset(options={{'reset_mask': mask}})) before stepping it again (no env was stepped)")
         return arr
+
+
+def init_batch(vector_env: VectorEnv, num_envs: int, single_obs: Any, single_act: Any, metadata: dict[str, Any]) -> None:
+    """The vector env's spaces, metadata and preallocated batch arrays (observations, rewards,
+    flags, and ``_ended``: the envs whose episode ended in the last step) for ``num_envs`` arms."""
+    vec: Any = vector_env
+    vec.num_envs = num_envs
+    vec.metadata = {**metadata, "autoreset_mode": vec.autoreset_mode}
+    vec.render_mode = None
+    vec.single_observation_space, vec.single_action_space = single_obs, single_act
+    vec.observation_space = batch_space(single_obs, num_envs)
+    vec.action_space = batch_space(single_act, num_envs)
+    vec._obs = np.zeros((num_envs, *single_obs.shape), dtype=single_obs.dtype)
+    vec._rewards = np.zeros(num_envs, dtype=np.float64)
+    vec._terminated = np.zeros(num_envs, dtype=np.bool_)
+    vec._truncated = np.zeros(num_envs, dtype=np.bool_)
+    vec._ended = np.zeros(num_envs, dtype=np.bool_)
+
+
+def check_episode_length(max_episode_steps: int | None, max_steps: int) -> None:
+    """``gym.make_vec``'s ``max_episode_steps`` must be the task's own episode length (or None)."""
+    if max_episode_steps is not None and max_episode_steps != max_steps:
+        raise ConfigError(f"max_episode_steps must be the task's episode length {max_steps} (or None), got {max_episode_steps!r}")
+
+
+def check_same_step(vector_env: Any) -> None:
+    """``step_each`` (the SB3 adapter's step) needs same_step autoreset."""
+    if vector_env.autoreset_mode != AutoresetMode.SAME_STEP:
+        raise ConfigError(f"step_each needs autoreset_mode='same_step', got {vector_env.autoreset_mode.name.lower()!r}")
+
+
+def final_and_info(parts: list[dict[str, Any]]) -> tuple[np.ndarray | None, dict[str, Any]]:
+    """One env's same_step info dicts as (the ended episode's final observation or None, its info)."""
+    return (parts[0]["final_obs"], parts[0]["final_info"]) if len(parts) == 2 else (None, parts[0])
 
 
 def batch_infos(vector_env: VectorEnv, parts: list[list[dict[str, Any]]]) -> dict[str, Any]:

@@ -32,10 +32,9 @@ from typing import Any, NoReturn
 
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space
 
 from js10_env.errors import ConfigError, InputError, Js10Error
-from js10_env.vector import JS10VectorEnv, _autoreset_mode, batch_infos
+from js10_env.vector import JS10VectorEnv, _autoreset_mode, batch_infos, check_episode_length, check_same_step, final_and_info, init_batch
 
 
 class WorkerError(Js10Error, RuntimeError):
@@ -79,15 +78,13 @@ def _answer(vec: JS10VectorEnv, command: str, payload: Any) -> Any:
         return vec._obs, parts
     if command == "get_attr":
         name, indices = payload
-        return [getattr(vec.envs[i], name) for i in indices]
+        return vec.get_attr_each(name, indices)
     if command == "set_attr":
         name, value, indices = payload
-        for i in indices:
-            setattr(vec.envs[i], name, value)
-        return None
+        return vec.set_attr_each(name, value, indices)
     if command == "call":
         name, args, kwargs, indices = payload
-        return [getattr(vec.envs[i], name)(*args, **kwargs) for i in indices]
+        return vec.call_each(name, indices, *args, **kwargs)
     raise ValueError(f"unknown worker command {command!r}")
 
 
@@ -140,34 +137,16 @@ class JS10ProcessVectorEnv(VectorEnv):
         self.offsets = np.cumsum([0, *self.sizes[:-1]]).tolist()
         try:
             self._start(env_kwargs)
-            single_obs, single_act, metadata, max_steps = self._first_answers()
-            if max_episode_steps is not None and max_episode_steps != max_steps:
-                raise ConfigError(f"max_episode_steps must be the task's episode length {max_steps} (or None), got {max_episode_steps!r}")
+            answers, error = self._answers(range(workers))  # each worker's, once its arms are built
+            if error is not None:
+                raise error
+            single_obs, single_act, metadata, max_steps = answers[0]
+            check_episode_length(max_episode_steps, max_steps)
         except BaseException:
             self.close(terminate=True)
             raise
         self.max_steps = max_steps
-        self.metadata = {**metadata, "autoreset_mode": self.autoreset_mode}
-        self.render_mode = None
-        self.single_observation_space, self.single_action_space = single_obs, single_act
-        self.observation_space = batch_space(single_obs, num_envs)
-        self.action_space = batch_space(single_act, num_envs)
-        self._obs = np.zeros((num_envs, *single_obs.shape), dtype=single_obs.dtype)
-        self._rewards = np.zeros(num_envs, dtype=np.float64)
-        self._terminated = np.zeros(num_envs, dtype=np.bool_)
-        self._truncated = np.zeros(num_envs, dtype=np.bool_)
-        self._ended = np.zeros(num_envs, dtype=np.bool_)
-
-    def _first_answers(self) -> tuple[Any, ...]:
-        """Each worker's answer once its arms are built (the spaces, metadata and episode length)."""
-        answers, error = [], None
-        for w in range(self.workers):
-            status, value = self._receive(w)
-            error = error or (value if status == "error" else None)
-            answers.append(value)
-        if error is not None:
-            raise error
-        return answers[0]
+        init_batch(self, num_envs, single_obs, single_act, metadata)
 
     def _start(self, env_kwargs: dict[str, Any]) -> None:
         context = mp.get_context("forkserver")
@@ -183,27 +162,32 @@ class JS10ProcessVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ messages
     def _exchange(self, command: str, payloads: dict[int, Any]) -> list[Any]:
         """Send each worker of ``payloads`` its ``(command, payload)``, then take their answers in
-        worker order. A worker's exception is raised after every worker has answered, so no
-        answer is left in a pipe. Anything else that stops the exchange midway (Ctrl-C here, a
+        worker order (:meth:`_answers`). Anything that stops the exchange midway (Ctrl-C here, a
         dead worker) would leave answers unread: the env is closed and its workers stopped."""
         workers = sorted(payloads)
-        answers, error = [], None
         try:
             for w in workers:
                 self._send(w, command, payloads[w])
-            for w in workers:
-                status, value = self._receive(w)
-                if status == "error" and error is None:
-                    error = value
-                answers.append(value)
+            answers, error = self._answers(workers)
         except WorkerError:
             raise
         except BaseException:
             self.close(terminate=True)
             raise
-        if error is not None:
+        if error is not None:  # every worker has answered: the pipes are empty, the env stays usable
             raise error
         return answers
+
+    def _answers(self, workers: Sequence[int]) -> tuple[list[Any], BaseException | None]:
+        """The answer of each of ``workers``, in order, and the first worker's exception among them
+        (for the caller to raise once every worker has answered, so that no answer is left in a pipe)."""
+        answers, error = [], None
+        for w in workers:
+            status, value = self._receive(w)
+            if status == "error" and error is None:
+                error = value
+            answers.append(value)
+        return answers, error
 
     def _send(self, worker: int, command: str, payload: Any) -> None:
         try:
@@ -258,12 +242,8 @@ class JS10ProcessVectorEnv(VectorEnv):
     def step_each(self, actions: np.ndarray) -> list[tuple[np.ndarray | None, dict[str, Any]]]:
         """:meth:`JS10VectorEnv.step_each <js10_env.vector.JS10VectorEnv.step_each>` (``same_step``
         only; for :func:`~js10_env.vector.sb3_vec_env`)."""
-        if self.autoreset_mode != AutoresetMode.SAME_STEP:
-            raise ConfigError(f"step_each needs autoreset_mode='same_step', got {self.autoreset_mode.name.lower()!r}")
-        out: list[tuple[np.ndarray | None, dict[str, Any]]] = []
-        for env_parts in self._step_parts(actions):
-            out.append((env_parts[0]["final_obs"], env_parts[0]["final_info"]) if len(env_parts) == 2 else (None, env_parts[0]))
-        return out
+        check_same_step(self)
+        return [final_and_info(parts) for parts in self._step_parts(actions)]
 
     def _step_parts(self, actions: np.ndarray) -> list[list[dict[str, Any]]]:
         self._check_open()
