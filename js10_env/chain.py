@@ -123,14 +123,14 @@ def _operational_frame(
 @_jit_inline
 def _joint_space_inertia(
     masses: np.ndarray, armature: np.ndarray, org: np.ndarray, axis: np.ndarray, com_w: np.ndarray, inertia_world: np.ndarray,
-    mass: np.ndarray, r: np.ndarray, tmp: np.ndarray,
+    mass: np.ndarray, r: np.ndarray, tmp: np.ndarray, jv: np.ndarray,
 ) -> None:  # fmt: skip
-    """A(q) = sum_i m_i Jv_ci^T Jv_ci + Jw_i^T I_i^world Jw_i + diag(armature) (eq. 3.22), full and symmetric."""
+    """A(q) = sum_i m_i Jv_ci^T Jv_ci + Jw_i^T I_i^world Jw_i + diag(armature) (eq. 3.22), full and
+    symmetric; ``jv`` (3, n) is scratch."""
     n = mass.shape[0]
     for a in range(n):
         for b in range(n):
             mass[a, b] = 0.0
-    jv = np.empty((3, n))
     for i in range(n):
         for j in range(i + 1):
             for a in range(3):
@@ -157,17 +157,16 @@ def _joint_space_inertia(
 def _newton_euler_bias(
     masses: np.ndarray, gravity: np.ndarray, org: np.ndarray, axis: np.ndarray, omega: np.ndarray, alpha: np.ndarray,
     acc: np.ndarray, com_w: np.ndarray, inertia_world: np.ndarray, nle: np.ndarray, grav: np.ndarray, r: np.ndarray,
-    tmp: np.ndarray, tmp2: np.ndarray,
+    tmp: np.ndarray, tmp2: np.ndarray, vectors: np.ndarray,
 ) -> None:  # fmt: skip
-    """b + g and g by Newton-Euler (eq. 3.23-3.26): link forces at the COMs, moments summed inward."""
+    """b + g and g by Newton-Euler (eq. 3.23-3.26): link forces at the COMs, moments summed inward;
+    ``vectors`` (7, 3) is scratch."""
     n = nle.shape[0]
-    force = np.zeros(3)  # f_{i+1}: force of link i+1 on link i's outboard side, accumulated
-    moment = np.zeros(3)  # n_{i+1} about the origin of joint i+1
-    gforce = np.zeros(3)
-    gmoment = np.zeros(3)
-    fi = np.empty(3)
-    ni = np.empty(3)
-    iw = np.empty(3)
+    force, moment = vectors[0], vectors[1]  # f_{i+1}: force of link i+1 on link i's outboard side, accumulated;
+    gforce, gmoment = vectors[2], vectors[3]  # n_{i+1} about the origin of joint i+1; the same for gravity alone
+    fi, ni, iw = vectors[4], vectors[5], vectors[6]
+    for a in range(3):
+        force[a], moment[a], gforce[a], gmoment[a] = 0.0, 0.0, 0.0, 0.0
     for i in range(n - 1, -1, -1):
         inertia_w = inertia_world[i]
         for a in range(3):
@@ -212,6 +211,12 @@ def _newton_euler_bias(
 
 
 @_jit
+def chain_scratch_size(n: int) -> int:
+    """The length of :func:`chain_terms_into`'s scratch array for ``n`` joints."""
+    return 42 * n + 30
+
+
+@_jit
 def chain_terms(
     q: np.ndarray,
     qd: np.ndarray,
@@ -233,20 +238,51 @@ def chain_terms(
     """The terms :meth:`AnalyticModel.terms <js10_env.model.AnalyticModel.terms>` takes from
     Pinocchio, at (q, qd), into the caller's arrays: the operational frame's ``pose`` (4, 4),
     ``jac`` (6, n) J in LOCAL_WORLD_ALIGNED (eq. 3.11), ``mass`` (n, n) A(q) (eq. 3.22, full
-    and symmetric), ``nle`` (n,) b + g (eq. 3.24 + 3.26), ``grav`` (n,) g and ``jdot_qdot`` (6,)."""
+    and symmetric), ``nle`` (n,) b + g (eq. 3.24 + 3.26), ``grav`` (n,) g and ``jdot_qdot`` (6,).
+    :func:`chain_terms_into` with a scratch array of its own."""
+    scratch = np.empty(chain_scratch_size(q.shape[0]))
+    chain_terms_into(
+        q, qd, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav,
+        jdot_qdot, scratch,
+    )  # fmt: skip
+
+
+@_jit
+def chain_terms_into(
+    q: np.ndarray,
+    qd: np.ndarray,
+    placements: np.ndarray,
+    masses: np.ndarray,
+    coms: np.ndarray,
+    inertias: np.ndarray,
+    armature: np.ndarray,
+    gravity: np.ndarray,
+    frame_joint: int,
+    frame_placement: np.ndarray,
+    pose: np.ndarray,
+    jac: np.ndarray,
+    mass: np.ndarray,
+    nle: np.ndarray,
+    grav: np.ndarray,
+    jdot_qdot: np.ndarray,
+    scratch: np.ndarray,
+) -> None:
+    """:func:`chain_terms`, its working arrays carved out of ``scratch`` (at least
+    :func:`chain_scratch_size` long, contents ignored) instead of allocated: the env's physics
+    loop calls it at every physics step, where some 20 small allocations cost about a third of
+    the kernel. The arithmetic is the same, operation for operation."""
     n = q.shape[0]
-    rot = np.empty((n, 3, 3))  # joint frames in the world
-    org = np.empty((n, 3))
-    axis = np.empty((n, 3))
-    omega = np.empty((n, 3))  # link angular velocity
-    alpha = np.empty((n, 3))  # link angular acceleration at qddot = 0
-    acc = np.empty((n, 3))  # joint origin acceleration at qddot = 0, gravity as a base acceleration
-    acc0 = np.empty((n, 3))  # the same without gravity (for Jdot qdot)
-    com_w = np.empty((n, 3))
-    inertia_world = np.empty((n, 3, 3))
-    tmp = np.empty(3)
-    tmp2 = np.empty(3)
-    r = np.empty(3)
+    rot = scratch[: 9 * n].reshape((n, 3, 3))  # joint frames in the world
+    vectors = scratch[9 * n : 30 * n].reshape((7, n, 3))
+    org, axis, com_w = vectors[0], vectors[1], vectors[2]
+    omega = vectors[3]  # link angular velocity
+    alpha = vectors[4]  # link angular acceleration at qddot = 0
+    acc = vectors[5]  # joint origin acceleration at qddot = 0, gravity as a base acceleration
+    acc0 = vectors[6]  # the same without gravity (for Jdot qdot)
+    inertia_world = scratch[30 * n : 39 * n].reshape((n, 3, 3))
+    jv = scratch[39 * n : 42 * n].reshape((3, n))
+    small = scratch[42 * n : 42 * n + 30].reshape((10, 3))
+    tmp, tmp2, r = small[0], small[1], small[2]
     # the forward recursion: frames, velocities, accelerations at qddot = 0, COMs, inertias (one loop here: as
     # per-joint helpers, even inlined, the model update took 5 % longer in benchmarks/bench_core.py)
     for i in range(n):
@@ -300,8 +336,8 @@ def chain_terms(
                         acc_ab += rot[i, a, u] * ii[u, v] * rot[i, b, v]
                 inertia_world[i, a, b] = acc_ab
     _operational_frame(frame_joint, frame_placement, rot, org, axis, omega, alpha, acc0, pose, jac, jdot_qdot, r, tmp, tmp2)
-    _joint_space_inertia(masses, armature, org, axis, com_w, inertia_world, mass, r, tmp)
-    _newton_euler_bias(masses, gravity, org, axis, omega, alpha, acc, com_w, inertia_world, nle, grav, r, tmp, tmp2)
+    _joint_space_inertia(masses, armature, org, axis, com_w, inertia_world, mass, r, tmp, jv)
+    _newton_euler_bias(masses, gravity, org, axis, omega, alpha, acc, com_w, inertia_world, nle, grav, r, tmp, tmp2, small[3:])
 
 
-__all__ = ["HAVE_NUMBA", "ChainParameters", "chain_terms"]
+__all__ = ["HAVE_NUMBA", "ChainParameters", "chain_scratch_size", "chain_terms", "chain_terms_into"]

@@ -1,7 +1,7 @@
 """The env's physics loop as one compiled call per policy step.
 
 :func:`run_physics_steps` runs the ``frame_skip`` physics steps of one policy step without
-returning to Python: at each one the analytic model (:func:`js10_env.chain.chain_terms`), the
+returning to Python: at each one the analytic model (:func:`js10_env.chain.chain_terms_into`), the
 null-space torque of the obstacle's potential (eq. 4.5-4.7), the null-space joint-limit potential, the
 posture target of the null-space actions (:func:`posture_null_torque`), the env's control step
 (:func:`js10_env.control.kernels.physics_step`: F/T reading, eq. 4.18-4.19, the OSC, the
@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from js10_env import _numba_cache  # noqa: F401  (numba's cache dir, keyed by the kernel sources: before any kernel is defined)
-from js10_env.chain import chain_terms
+from js10_env.chain import chain_scratch_size, chain_terms_into
 from js10_env.control.kernels import (
     HAVE_NUMBA,
     _jit,
@@ -413,7 +413,7 @@ if HAVE_NUMBA:
         model's terms; ``warnings`` is MuJoCo's warning counters (``mjData.warning.number``),
         ``warnings_at_start`` their copy at the start of the policy step."""
         t = terms[0]
-        pose, jac, mass, nle, grav, jdq = t.pose, t.jac, t.mass, t.nle, t.grav, t.jdq
+        pose, jac, mass, nle, grav, jdq, chain_scratch = t.pose, t.jac, t.mass, t.nle, t.grav, t.jdq, t.chain_scratch
         w = ws[0]
         model, data = ints[I_MODEL], ints[I_DATA]
         fields = carray(_i32_ptr(data), (ints[I_OFF_NL] // 4 + 1,))
@@ -423,7 +423,10 @@ if HAVE_NUMBA:
         force_limit = floats[F_FORCE_LIMIT]
         ints[I_PENDING] = 0
         for i in range(start, stop):
-            chain_terms(qpos, qvel, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav, jdq)
+            chain_terms_into(
+                qpos, qvel, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav,
+                jdq, chain_scratch,
+            )  # fmt: skip
             null_torque = zero_null
             if null_from_state:  # the null-space torques computed from the packed state
                 if not pack_workspace_state(ws, qpos, qvel, pose, jac, mass, nle, grav, jdq):
@@ -456,9 +459,15 @@ else:  # pragma: no cover - without numba the env runs its step-by-step path
 
 
 def terms_record(n: int) -> np.ndarray:
-    """Scratch arrays for the model's terms inside :func:`run_physics_steps` (one record)."""
+    """Scratch arrays for the model's terms inside :func:`run_physics_steps` (one record): the
+    terms, and ``chain_scratch``, the working arrays of :func:`~js10_env.chain.chain_terms_into`."""
     f8 = np.float64
-    dtype = np.dtype([("pose", f8, (4, 4)), ("jac", f8, (6, n)), ("mass", f8, (n, n)), ("nle", f8, (n,)), ("grav", f8, (n,)), ("jdq", f8, (6,))])
+    dtype = np.dtype(
+        [
+            ("pose", f8, (4, 4)), ("jac", f8, (6, n)), ("mass", f8, (n, n)), ("nle", f8, (n,)), ("grav", f8, (n,)), ("jdq", f8, (6,)),
+            ("chain_scratch", f8, (chain_scratch_size(n),)),
+        ]
+    )  # fmt: skip
     return np.zeros(1, dtype=dtype)
 
 

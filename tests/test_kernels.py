@@ -370,3 +370,68 @@ def test_policy_step_records_equal_the_numpy_batch(in_plane: bool) -> None:
     scaled = torques[:done] / limit
     np.testing.assert_allclose(effort, np.einsum("ij,ij->i", scaled, scaled), rtol=1e-15)
     np.testing.assert_array_equal(peak, np.abs(torques[:done]).max(axis=1))
+
+
+def test_chain_terms_into_ignores_what_its_scratch_holds(model: AnalyticModel) -> None:
+    """chain_terms_into (the physics loop's allocation-free model terms) writes each working value
+    before it reads it: a scratch array of NaN or of random numbers gives chain_terms's terms to
+    the bit, and they match Pinocchio's."""
+    from js10_env.chain import chain_scratch_size, chain_terms, chain_terms_into
+
+    rng = np.random.default_rng(12)
+    chain = model.chain
+    assert chain is not None
+    n = model.nv
+    for q, qd in random_states(5, seed=12):
+        expected = (np.empty((4, 4)), np.empty((6, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6))
+        chain_terms(q, qd, *chain.args(), *expected)
+        for fill in (np.nan, None):
+            scratch = np.full(chain_scratch_size(n), np.nan) if fill is not None else rng.normal(0.0, 1e3, chain_scratch_size(n))
+            got = tuple(np.full_like(a, np.nan) for a in expected)
+            chain_terms_into(q, qd, *chain.args(), *got, scratch)
+            for a, b in zip(expected, got, strict=True):
+                np.testing.assert_array_equal(a, b)
+        pinocchio_mass = model._pinocchio_terms(q, qd)[2]
+        np.testing.assert_allclose(np.triu(expected[2]), np.triu(pinocchio_mass), rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("task", "kwargs"),
+    [
+        ("Polishing", {}),
+        ("Polishing", {"thesis_literal": True}),
+        ("FreeMotion", {"task_dof": 6}),
+        ("SingularApproach", {}),
+        ("ObstacleCircling", {"obstacle_gain": 1e-2, "joint_limit_gain": 200.0}),
+    ],
+)
+def test_physics_loop_ignores_what_its_scratch_holds(task: str, kwargs: dict) -> None:
+    """The compiled physics loop's working arrays (the model terms', A^-1's and the OSC's scratch
+    in the env's workspace records) carry nothing from one physics step to the next: an env whose
+    scratch is overwritten with NaN or with random numbers before every env step gives the
+    untouched env's episode to the bit (the printed laws too: the plain inverse, eq. 4.16 as
+    printed)."""
+    from js10_env.env import JS10Env
+
+    rng = np.random.default_rng(5)
+    episodes = []
+    for poison in (None, "nan", "random"):
+        env = JS10Env(task=task, **kwargs)
+        physics = env.physics
+        assert physics.fused and physics._loop is not None
+        fields = [physics.workspace["osc_scratch"], physics.workspace["inverse_scratch"], physics._loop["terms"]["chain_scratch"]]
+        obs, _ = env.reset(seed=21)
+        action_rng = np.random.default_rng(3)
+        observations, rewards = [obs], []
+        for _ in range(60):
+            for field in fields if poison else ():
+                field[...] = np.nan if poison == "nan" else rng.normal(0.0, 1e3, field.shape)
+            obs, reward, terminated, truncated, _ = env.step(action_rng.uniform(-1.0, 1.0, env.action_space.shape))
+            observations.append(obs)
+            rewards.append(reward)
+            if terminated or truncated:
+                break
+        episodes.append((np.array(observations), np.array(rewards)))
+    for observations, rewards in episodes[1:]:
+        np.testing.assert_array_equal(observations, episodes[0][0])
+        np.testing.assert_array_equal(rewards, episodes[0][1])

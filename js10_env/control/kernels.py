@@ -138,6 +138,14 @@ def log3(r: np.ndarray) -> np.ndarray:
     vee(R - R^T) below theta = pi - 1e-2 (so equal to pin.log3 there, tested), and above it the
     unit quaternion by Shepperd's branch on its largest component, accurate to machine precision
     up to pi (the axis sign is ambiguous at exactly pi)."""
+    out = np.empty(3)
+    _log3_into(r, out)
+    return out
+
+
+@_jit_inline
+def _log3_into(r: np.ndarray, out: np.ndarray) -> None:
+    """:func:`log3` into ``out`` (3,)."""
     r00, r11, r22 = r[0, 0], r[1, 1], r[2, 2]
     tr = r00 + r11 + r22
     if tr >= 3.0:
@@ -146,13 +154,12 @@ def log3(r: np.ndarray) -> np.ndarray:
         theta = math.pi
     else:
         theta = math.acos((tr - 1.0) / 2.0)
-    out = np.empty(3)
     if theta < math.pi - 1e-2:
         t = (theta / math.sin(theta) if theta > 1e-5 else 1.0) / 2.0
         out[0] = t * (r[2, 1] - r[1, 2])
         out[1] = t * (r[0, 2] - r[2, 0])
         out[2] = t * (r[1, 0] - r[0, 1])
-        return out
+        return
     if r00 >= r11 and r00 >= r22:
         s = 2.0 * math.sqrt(max(1.0 + r00 - r11 - r22, 0.0))
         qw, qx, qy, qz = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
@@ -167,7 +174,6 @@ def log3(r: np.ndarray) -> np.ndarray:
     nv = math.sqrt(qx * qx + qy * qy + qz * qz)  # near pi, |v| ~ 1 and w ~ 0
     factor = 2.0 * math.atan2(nv, qw) / nv
     out[0], out[1], out[2] = factor * qx, factor * qy, factor * qz
-    return out
 
 
 @_jit
@@ -225,14 +231,22 @@ def singularity_escape_gradient(q: np.ndarray, gain: float, threshold: float, tw
     also pulls |S| back to S_0 from above: a spring holding the elbow and wrist at |S| = S_0.
     (|S|, not the signed S: with S = cos q3 the printed square would pull the JS-10's working
     elbow, cos q3 < 0, through the lock towards cos q3 = +S_0.)"""
-    grad = np.zeros(q.shape[0])
+    grad = np.empty(q.shape[0])
+    _singularity_escape_gradient_into(q, gain, threshold, two_sided, grad)
+    return grad
+
+
+@_jit_inline
+def _singularity_escape_gradient_into(q: np.ndarray, gain: float, threshold: float, two_sided: bool, grad: np.ndarray) -> None:
+    """:func:`singularity_escape_gradient` into ``grad`` (n,)."""
+    for i in range(grad.shape[0]):
+        grad[i] = 0.0
     if gain > 0:
         s_elbow, s_wrist = math.cos(q[2]), math.sin(q[4])
         if two_sided or abs(s_elbow) < threshold:
             grad[2] += gain * (abs(s_elbow) - threshold) * math.copysign(1.0, s_elbow) * (-math.sin(q[2]))
         if two_sided or abs(s_wrist) < threshold:
             grad[4] += gain * (abs(s_wrist) - threshold) * math.copysign(1.0, s_wrist) * math.cos(q[4])
-    return grad
 
 
 @_jit
@@ -263,6 +277,22 @@ def pack_model_state(
     the caller's arrays saves boxing returned ones (~1 us each): the env's physics loop reuses
     one state (and views of it)."""
     n = qd.shape[0]
+    return _pack_model_state_into(
+        q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, position, rotation, twist, jac_out, jdot_qdot_out, mass, mass_inv,
+        coriolis, grav, q_out, qd_out, np.empty((n, n)), np.empty((n, n)),
+    )  # fmt: skip
+
+
+@_jit_inline
+def _pack_model_state_into(
+    q: np.ndarray, qd: np.ndarray, pose: np.ndarray, jac: np.ndarray, mass_upper: np.ndarray, nle: np.ndarray, gravity: np.ndarray,
+    jdot_qdot: np.ndarray, position: np.ndarray, rotation: np.ndarray, twist: np.ndarray, jac_out: np.ndarray,
+    jdot_qdot_out: np.ndarray, mass: np.ndarray, mass_inv: np.ndarray, coriolis: np.ndarray, grav: np.ndarray, q_out: np.ndarray,
+    qd_out: np.ndarray, work: np.ndarray, inverse: np.ndarray,
+) -> bool:  # fmt: skip
+    """:func:`pack_model_state` with the inverse's working arrays given: ``work`` and ``inverse``
+    (n, n), contents ignored."""
+    n = qd.shape[0]
     for i in range(n):
         q_out[i] = q[i]
         qd_out[i] = qd[i]
@@ -282,7 +312,11 @@ def pack_model_state(
     for i in range(n):
         for j in range(n):
             mass[i, j] = mass_upper[i, j] if j >= i else mass_upper[j, i]
-    inverse, ok = invert(mass)
+    for i in range(n):  # invert(mass): the same elimination, on the caller's arrays
+        for j in range(n):
+            work[i, j] = mass[i, j]
+            inverse[i, j] = 1.0 if i == j else 0.0
+    ok = _invert_in_place(work, inverse)
     for i in range(n):  # exactly symmetric, as the numpy path's mirrored upper triangle
         for j in range(n):
             mass_inv[i, j] = inverse[i, j] if j >= i else inverse[j, i]
@@ -313,20 +347,23 @@ def _write_outputs(
 
 
 @_jit_inline
-def _task_error(position: np.ndarray, rotation: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray, k: int) -> np.ndarray:
-    """The task error (6,): X - X_d, and for k = 6 the rotation error log(R R_d^T) (eq. 4.1-4.2)."""
-    err = np.zeros(6)
+def _task_error_into(
+    position: np.ndarray, rotation: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray, k: int, err: np.ndarray,
+    rel: np.ndarray, w: np.ndarray,
+) -> None:  # fmt: skip
+    """The task error into ``err`` (6,): X - X_d, and for k = 6 the rotation error log(R R_d^T)
+    (eq. 4.1-4.2), else zeros; ``rel`` (3, 3) and ``w`` (3,) are scratch."""
+    for i in range(6):
+        err[i] = 0.0
     for i in range(3):
         err[i] = position[i] - target_position[i]
     if k == 6:
-        rel = np.empty((3, 3))  # R R_d^T
-        for i in range(3):
+        for i in range(3):  # R R_d^T
             for j in range(3):
                 rel[i, j] = rotation[i, 0] * target_rotation[j, 0] + rotation[i, 1] * target_rotation[j, 1] + rotation[i, 2] * target_rotation[j, 2]
-        w = log3(rel)
+        _log3_into(rel, w)
         for i in range(3):
             err[3 + i] = w[i]
-    return err
 
 
 @_jit_inline
@@ -358,10 +395,9 @@ def _task_inertia_inverse(jac: np.ndarray, mass_inv: np.ndarray, k: int) -> tupl
 
 
 @_jit_inline
-def _selected_motion_drive(drive: np.ndarray, omega: np.ndarray, omega_bar: np.ndarray, twist: np.ndarray, force_kv: float) -> np.ndarray:
-    """Omega F*_motion - k_vf Omega-bar Xdot (eq. 4.15-4.16), a new array."""
+def _selected_motion_drive_into(drive: np.ndarray, omega: np.ndarray, omega_bar: np.ndarray, twist: np.ndarray, force_kv: float, tmp: np.ndarray) -> None:
+    """Omega F*_motion - k_vf Omega-bar Xdot (eq. 4.15-4.16) into ``tmp`` (k,)."""
     k = drive.shape[0]
-    tmp = np.empty(k)
     for i in range(k):
         acc = 0.0
         for j in range(k):
@@ -373,7 +409,6 @@ def _selected_motion_drive(drive: np.ndarray, omega: np.ndarray, omega_bar: np.n
             for j in range(k):
                 acc += omega_bar[i, j] * twist[j]
             tmp[i] -= force_kv * acc
-    return tmp
 
 
 @_jit_inline
@@ -400,16 +435,17 @@ def _integrate_force_error(
 
 
 @_jit_inline
-def _active_force(
+def _active_force_into(
     lam: np.ndarray, omega_bar: np.ndarray, wrench_desired: np.ndarray, wrench_measured: np.ndarray, f_err: np.ndarray,
-    force_integral: np.ndarray, force_kp: float, printed_force: bool,
-) -> np.ndarray:  # fmt: skip
-    """F_active (k,): Omega-bar (F_d + k_pf (F_d - F) + k_if int (F_d - F)) (eq. 4.16), or as printed
-    Lambda Omega-bar (k_pf (F_d - F) + k_if int) + F_sensor."""
+    force_integral: np.ndarray, force_kp: float, printed_force: bool, active: np.ndarray, servo: np.ndarray,
+) -> None:  # fmt: skip
+    """F_active into ``active`` (k,): Omega-bar (F_d + k_pf (F_d - F) + k_if int (F_d - F))
+    (eq. 4.16), or as printed Lambda Omega-bar (k_pf (F_d - F) + k_if int) + F_sensor; ``servo``
+    (k,) is scratch."""
     k = lam.shape[0]
-    active = np.zeros(k)
+    for i in range(k):
+        active[i] = 0.0
     if printed_force:
-        servo = np.empty(k)
         for i in range(k):
             acc = 0.0
             for j in range(k):
@@ -426,22 +462,20 @@ def _active_force(
             for j in range(k):
                 acc += omega_bar[i, j] * (wrench_desired[j] + force_kp * f_err[j] + force_integral[j])
             active[i] = acc
-    return active
 
 
 @_jit_inline
-def _null_space_terms(
+def _null_space_terms_into(
     q: np.ndarray, qd: np.ndarray, mass: np.ndarray, jai: np.ndarray, bias: np.ndarray, null_torque: np.ndarray, use_null: bool,
-    comp_null: bool, two_sided: bool, params: np.ndarray, drive: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    comp_null: bool, two_sided: bool, params: np.ndarray, drive: np.ndarray, gamma0: np.ndarray, tail: np.ndarray, grad: np.ndarray,
+) -> None:  # fmt: skip
     """Gamma_0 = -A (grad V_0 + k_vq qdot) + the null-space torque (eq. 4.3-4.4, 4.6), applied as
     N^T Gamma_0 = Gamma_0 - J^T Lambda J A^-1 Gamma_0 (eq. 3.41) through the task force: ``drive``
-    (F*) is updated in place. Returns (Gamma_0, the joint torque added to J^T F)."""
+    (F*) is updated in place. Writes Gamma_0 into ``gamma0`` and the joint torque added to J^T F
+    into ``tail`` (n,); ``grad`` (n,) is scratch."""
     n = qd.shape[0]
     k = drive.shape[0]
-    gamma0 = np.zeros(n)
-    tail = np.empty(n)
-    grad = singularity_escape_gradient(q, params[6], params[7], two_sided)
+    _singularity_escape_gradient_into(q, params[6], params[7], two_sided, grad)
     dissipation = params[8]
     for i in range(n):
         acc = 0.0
@@ -464,27 +498,32 @@ def _null_space_terms(
             drive[i] += acc
         for i in range(n):
             tail[i] = gamma0[i]
-    return gamma0, tail
 
 
 @_jit_inline
-def _joint_torque(lam: np.ndarray, drive: np.ndarray, active: np.ndarray, jac: np.ndarray, tail: np.ndarray) -> np.ndarray:
-    """Gamma = J^T (Lambda F* + F_active) + tail, with F = Lambda F* + mu + p (eq. 3.44)."""
+def _joint_torque_into(
+    lam: np.ndarray, drive: np.ndarray, active: np.ndarray, jac: np.ndarray, tail: np.ndarray, task_force: np.ndarray, torque: np.ndarray
+) -> None:
+    """Gamma = J^T (Lambda F* + F_active) + tail into ``torque`` (n,), with F = Lambda F* + mu + p
+    (eq. 3.44); ``task_force`` (k,) is scratch."""
     k = lam.shape[0]
     n = tail.shape[0]
-    task_force = np.empty(k)
     for i in range(k):
         acc = 0.0
         for j in range(k):
             acc += lam[i, j] * drive[j]
         task_force[i] = acc + active[i]
-    torque = np.empty(n)
     for i in range(n):
         acc = 0.0
         for j in range(k):
             acc += jac[j, i] * task_force[j]
         torque[i] = acc + tail[i]
-    return torque
+
+
+@_jit
+def osc_scratch_size(n: int) -> int:
+    """The length of :func:`osc_torque_into`'s scratch array for ``n`` joints (up to 6 task axes)."""
+    return 168 + 11 * n
 
 
 @_jit
@@ -532,50 +571,111 @@ def osc_torque(
     ``force_integral`` (6,) is updated in place (eq. 4.16's integrator). Returns the status,
     1 when Lambda^-1 is singular with the plain inverse (torque and gamma0 then zero).
     """
+    return osc_torque_into(
+        jac, mass_inv, mass, q, qd, position, rotation, twist, jdot_qdot, coriolis, gravity, target_position, target_rotation, target_velocity,
+        target_acceleration, kp, kv, omega, omega_bar, wrench_desired, wrench_measured, force_integral, extra_f_star, null_torque, flags, params,
+        torque_out, f_star_out, gamma0_out, lam_out, error_out,
+        np.empty(osc_scratch_size(qd.shape[0])),
+    )  # fmt: skip
+
+
+@_jit
+def osc_torque_into(
+    jac: np.ndarray,
+    mass_inv: np.ndarray,
+    mass: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    twist: np.ndarray,
+    jdot_qdot: np.ndarray,
+    coriolis: np.ndarray,
+    gravity: np.ndarray,
+    target_position: np.ndarray,
+    target_rotation: np.ndarray,
+    target_velocity: np.ndarray,
+    target_acceleration: np.ndarray,
+    kp: np.ndarray,
+    kv: np.ndarray,
+    omega: np.ndarray,
+    omega_bar: np.ndarray,
+    wrench_desired: np.ndarray,
+    wrench_measured: np.ndarray,
+    force_integral: np.ndarray,
+    extra_f_star: np.ndarray,
+    null_torque: np.ndarray,
+    flags: np.ndarray,
+    params: np.ndarray,
+    torque_out: np.ndarray,
+    f_star_out: np.ndarray,
+    gamma0_out: np.ndarray,
+    lam_out: np.ndarray,
+    error_out: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
+    """:func:`osc_torque`, its working arrays carved out of ``scratch`` (at least
+    :func:`osc_scratch_size` long, contents ignored) instead of allocated: the env's physics loop
+    calls it at every physics step. The arithmetic is the same, operation for operation (only
+    the rare floored inverse of Lambda^-1 and the singular plain one still allocate)."""
     n = qd.shape[0]
     k = kp.shape[0]
     use_force, use_extra, use_null = flags[0] != 0, flags[1] != 0, flags[2] != 0
     comp_cor, comp_null, plain = flags[3] != 0, flags[4] != 0, flags[5] != 0
     printed_force, two_sided = flags[6] != 0, flags[7] != 0
-    err = _task_error(position, rotation, target_position, target_rotation, k)
-    drive = np.empty(k)  # F*_motion (eq. 4.1)
-    for i in range(k):
+    err, drive, selected, active = scratch[0:6], scratch[6 : 6 + k], scratch[12 : 12 + k], scratch[18 : 18 + k]
+    f_err, servo, f_star, task_force = scratch[24 : 24 + k], scratch[30 : 30 + k], scratch[36 : 36 + k], scratch[42 : 42 + k]
+    rel, w = scratch[48:57].reshape((3, 3)), scratch[57:60]
+    jai = scratch[60 : 60 + k * n].reshape((k, n))
+    lam_inv = scratch[60 + 6 * n : 60 + 6 * n + k * k].reshape((k, k))
+    lam = scratch[96 + 6 * n : 96 + 6 * n + k * k].reshape((k, k))
+    work = scratch[132 + 6 * n : 132 + 6 * n + k * k].reshape((k, k))
+    joint = scratch[168 + 6 * n : 168 + 11 * n].reshape((5, n))
+    bias, gamma0, tail, grad, torque = joint[0], joint[1], joint[2], joint[3], joint[4]
+    _task_error_into(position, rotation, target_position, target_rotation, k, err, rel, w)
+    for i in range(k):  # F*_motion (eq. 4.1)
         drive[i] = target_acceleration[i] - kv[i] * (twist[i] - target_velocity[i]) - kp[i] * err[i]
-    jai, lam_inv = _task_inertia_inverse(jac, mass_inv, k)
+    _task_inertia_inverse_into(jac, mass_inv, k, jai, lam_inv)
     if plain:
-        lam, ok = invert(lam_inv)
+        for i in range(k):  # invert(lam_inv): the same elimination, on scratch
+            for j in range(k):
+                work[i, j] = lam_inv[i, j]
+                lam[i, j] = 1.0 if i == j else 0.0
+        ok = _invert_in_place(work, lam)
         trace = 0.0
         for i in range(k):
             trace += lam[i, i]
         if not ok or not math.isfinite(trace):
             _write_outputs(np.zeros(n), drive, np.zeros(n), lam, err, torque_out, f_star_out, gamma0_out, lam_out, error_out)
             return 1
-    else:
-        lam = task_inverse(lam_inv, params[9])[0]
-    active = np.zeros(k)
+    elif not _exact_inverse_into(lam_inv, params[9], work, lam):  # task_inverse
+        lam = floored_inverse(lam_inv, params[9])
+    for i in range(k):
+        active[i] = 0.0
     if use_force:
-        drive = _selected_motion_drive(drive, omega, omega_bar, twist, params[0])
-        f_err = np.empty(k)
+        _selected_motion_drive_into(drive, omega, omega_bar, twist, params[0], selected)
+        drive = selected
         for i in range(k):
             f_err[i] = wrench_desired[i] - wrench_measured[i]
         _integrate_force_error(f_err, omega_bar, wrench_measured, force_integral, params)
-        active = _active_force(lam, omega_bar, wrench_desired, wrench_measured, f_err, force_integral, params[1], printed_force)
+        _active_force_into(lam, omega_bar, wrench_desired, wrench_measured, f_err, force_integral, params[1], printed_force, active, servo)
     if use_extra:
         for i in range(k):
             drive[i] += extra_f_star[i]
-    f_star = drive.copy()
-    bias = np.empty(n)
+    for i in range(k):
+        f_star[i] = drive[i]
     for i in range(n):
         bias[i] = coriolis[i] + gravity[i] if comp_cor else gravity[i]
     if comp_cor:
         for i in range(k):
             drive[i] -= jdot_qdot[i]
     if k < n or use_null:
-        gamma0, tail = _null_space_terms(q, qd, mass, jai, bias, null_torque, use_null, comp_null, two_sided, params, drive)
+        _null_space_terms_into(q, qd, mass, jai, bias, null_torque, use_null, comp_null, two_sided, params, drive, gamma0, tail, grad)
     else:
-        gamma0 = np.zeros(n)
-        tail = bias.copy()
-    torque = _joint_torque(lam, drive, active, jac, tail)
+        for i in range(n):
+            gamma0[i] = 0.0
+            tail[i] = bias[i]
+    _joint_torque_into(lam, drive, active, jac, tail, task_force, torque)
     _write_outputs(torque, f_star, gamma0, lam, err, torque_out, f_star_out, gamma0_out, lam_out, error_out)
     return 0
 
@@ -971,7 +1071,8 @@ def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
       int: force and torque sensor addresses), approach (8,: surface height, Kd, eps_th,
       after-impact Kd, impact detection force, latched 0/1, damping on every task axis 0/1,
       eq. 4.19 profile 0/1/2, :data:`~js10_env.control.osc.APPROACH_PROFILES`' index), torque_limit (n,), zero_null (n,);
-    * scratch: wrench (6,, the F/T reading), extra (6,, the extra F* of eq. 4.18-4.19);
+    * scratch: wrench (6,, the F/T reading), extra (6,, the extra F* of eq. 4.18-4.19),
+      osc_scratch (:func:`osc_torque_into`'s working arrays), inverse_scratch (2, n, n: A^-1's);
     * the policy step's records, one row per physics step: torques (frame_skip, n), demands,
       speeds, orientation_errors (frame_skip,), positions (frame_skip, 3).
     """
@@ -986,6 +1087,7 @@ def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
             ("torque", f8, (n,)), ("f_star", f8, (6,)), ("null_torque", f8, (n,)), ("lam", f8, (6, 6)), ("error", f8, (6,)),
             ("target_rotation", f8, (3, 3)), ("ft_tare", f8, (6,)), ("ft_address", np.int64, (2,)), ("approach", f8, (8,)),
             ("torque_limit", f8, (n,)), ("zero_null", f8, (n,)), ("wrench", f8, (6,)), ("extra", f8, (6,)),
+            ("osc_scratch", f8, (osc_scratch_size(n),)), ("inverse_scratch", f8, (2, n, n)),
             ("torques", f8, (frame_skip, n)), ("demands", f8, (frame_skip,)), ("positions", f8, (frame_skip, 3)),
             ("speeds", f8, (frame_skip,)), ("orientation_errors", f8, (frame_skip,)),
         ]
@@ -1008,9 +1110,10 @@ def pack_workspace_state(
     """:func:`pack_model_state` into the model-state fields of the record ``ws``
     (:func:`physics_workspace`); False if A is singular."""
     w = ws[0]
-    return pack_model_state(
+    inverse_scratch = w.inverse_scratch
+    return _pack_model_state_into(
         q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, w.position, w.rotation, w.twist, w.jacobian,
-        w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd,
+        w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd, inverse_scratch[0], inverse_scratch[1],
     )  # fmt: skip
 
 
@@ -1076,11 +1179,11 @@ def physics_step(
             flags[1] = 0
     torque, error = w.torque, w.error
     k = omega.shape[0]
-    status = osc_torque(
+    status = osc_torque_into(
         w.jacobian, w.mass_matrix_inv, w.mass_matrix, w.q, w.qd, position, w.rotation, twist, w.jdot_qdot, w.coriolis, w.gravity,
         target_positions[row], w.target_rotation, target_velocities[row], target_accelerations[row], kp, kv, omega, omega_bar,
         wrench_desired, wrench, force_integral, extra, null_torque, flags, params,
-        torque, w.f_star[:k], w.null_torque, w.lam[:k, :k], error,
+        torque, w.f_star[:k], w.null_torque, w.lam[:k, :k], error, w.osc_scratch,
     )  # fmt: skip
     apply_and_record(torque, w.torque_limit, ctrl, row, w.torques, w.demands, position, w.positions, twist, w.speeds, error, w.orientation_errors)
     return status
