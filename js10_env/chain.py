@@ -272,14 +272,11 @@ def chain_terms_into(
     loop calls it at every physics step, where some 20 small allocations cost about a third of
     the kernel. The arithmetic is the same, operation for operation."""
     n = q.shape[0]
-    rot = scratch[: 9 * n].reshape((n, 3, 3))  # joint frames in the world
+    rot, inertia_world = scratch[: 9 * n].reshape((n, 3, 3)), scratch[30 * n : 39 * n].reshape((n, 3, 3))  # joint frames, link inertias (world)
     vectors = scratch[9 * n : 30 * n].reshape((7, n, 3))
     org, axis, com_w = vectors[0], vectors[1], vectors[2]
-    omega = vectors[3]  # link angular velocity
-    alpha = vectors[4]  # link angular acceleration at qddot = 0
-    acc = vectors[5]  # joint origin acceleration at qddot = 0, gravity as a base acceleration
-    acc0 = vectors[6]  # the same without gravity (for Jdot qdot)
-    inertia_world = scratch[30 * n : 39 * n].reshape((n, 3, 3))
+    omega, alpha = vectors[3], vectors[4]  # link angular velocity, and angular acceleration at qddot = 0
+    acc, acc0 = vectors[5], vectors[6]  # joint origin acceleration at qddot = 0, gravity as a base acceleration; without (Jdot qdot)
     jv = scratch[39 * n : 42 * n].reshape((3, n))
     small = scratch[42 * n : 42 * n + 30].reshape((10, 3))
     tmp, tmp2, r = small[0], small[1], small[2]
