@@ -403,6 +403,7 @@ def test_chain_terms_into_ignores_what_its_scratch_holds(model: AnalyticModel) -
         ("FreeMotion", {"task_dof": 6}),
         ("SingularApproach", {}),
         ("ObstacleCircling", {"obstacle_gain": 1e-2, "joint_limit_gain": 200.0}),
+        ("ObstacleCircling", {"obstacle_points": "thesis", "obstacle_inertia": "tool", "obstacle_gain": 4.0, "obstacle_influence": 0.6}),
     ],
 )
 def test_physics_loop_ignores_what_its_scratch_holds(task: str, kwargs: dict) -> None:
@@ -419,7 +420,8 @@ def test_physics_loop_ignores_what_its_scratch_holds(task: str, kwargs: dict) ->
         env = JS10Env(task=task, **kwargs)
         physics = env.physics
         assert physics.fused and physics._loop is not None
-        fields = [physics.workspace["osc_scratch"], physics.workspace["inverse_scratch"], physics._loop["terms"]["chain_scratch"]]
+        workspace, terms = physics.workspace, physics._loop["terms"]
+        fields = [workspace["osc_scratch"], workspace["inverse_scratch"], terms["chain_scratch"]]
         obs, _ = env.reset(seed=21)
         action_rng = np.random.default_rng(3)
         observations, rewards = [obs], []
