@@ -210,9 +210,8 @@ def _newton_euler_bias(
         grav[i] = axis[i, 0] * gmoment[0] + axis[i, 1] * gmoment[1] + axis[i, 2] * gmoment[2]
 
 
-@_jit
 def chain_scratch_size(n: int) -> int:
-    """The length of :func:`chain_terms_into`'s scratch array for ``n`` joints."""
+    """The length of :func:`chain_terms`'s scratch array for ``n`` joints."""
     return 42 * n + 30
 
 
@@ -234,43 +233,16 @@ def chain_terms(
     nle: np.ndarray,
     grav: np.ndarray,
     jdot_qdot: np.ndarray,
+    scratch: np.ndarray,
 ) -> None:
     """The terms :meth:`AnalyticModel.terms <js10_env.model.AnalyticModel.terms>` takes from
     Pinocchio, at (q, qd), into the caller's arrays: the operational frame's ``pose`` (4, 4),
     ``jac`` (6, n) J in LOCAL_WORLD_ALIGNED (eq. 3.11), ``mass`` (n, n) A(q) (eq. 3.22, full
     and symmetric), ``nle`` (n,) b + g (eq. 3.24 + 3.26), ``grav`` (n,) g and ``jdot_qdot`` (6,).
-    :func:`chain_terms_into` with a scratch array of its own."""
-    scratch = np.empty(chain_scratch_size(q.shape[0]))
-    chain_terms_into(
-        q, qd, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav,
-        jdot_qdot, scratch,
-    )  # fmt: skip
 
-
-@_jit
-def chain_terms_into(
-    q: np.ndarray,
-    qd: np.ndarray,
-    placements: np.ndarray,
-    masses: np.ndarray,
-    coms: np.ndarray,
-    inertias: np.ndarray,
-    armature: np.ndarray,
-    gravity: np.ndarray,
-    frame_joint: int,
-    frame_placement: np.ndarray,
-    pose: np.ndarray,
-    jac: np.ndarray,
-    mass: np.ndarray,
-    nle: np.ndarray,
-    grav: np.ndarray,
-    jdot_qdot: np.ndarray,
-    scratch: np.ndarray,
-) -> None:
-    """:func:`chain_terms`, its working arrays carved out of ``scratch`` (at least
-    :func:`chain_scratch_size` long, contents ignored) instead of allocated: the env's physics
-    loop calls it at every physics step, where some 20 small allocations cost about a third of
-    the kernel. The arithmetic is the same, operation for operation."""
+    The working arrays are carved out of ``scratch`` (at least :func:`chain_scratch_size` long,
+    contents ignored) instead of allocated: the env's physics loop calls this at every physics
+    step, where some 20 small allocations cost about a third of the kernel."""
     n = q.shape[0]
     rot, inertia_world = scratch[: 9 * n].reshape((n, 3, 3)), scratch[30 * n : 39 * n].reshape((n, 3, 3))  # joint frames, link inertias (world)
     vectors = scratch[9 * n : 30 * n].reshape((7, n, 3))
@@ -337,4 +309,4 @@ def chain_terms_into(
     _newton_euler_bias(masses, gravity, org, axis, omega, alpha, acc, com_w, inertia_world, nle, grav, r, tmp, tmp2, small[3:])
 
 
-__all__ = ["HAVE_NUMBA", "ChainParameters", "chain_scratch_size", "chain_terms", "chain_terms_into"]
+__all__ = ["HAVE_NUMBA", "ChainParameters", "chain_scratch_size", "chain_terms"]

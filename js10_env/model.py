@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from js10_env.arm import TOOL_TIP_SITE, ArmSpec, write_model_file
-from js10_env.chain import ChainParameters, chain_terms
+from js10_env.chain import ChainParameters, chain_scratch_size, chain_terms
 from js10_env.control.kernels import HAVE_NUMBA, pack_model_state
 from js10_env.errors import ConfigError, InputError, ModelFileError
 
@@ -106,6 +106,8 @@ class AnalyticModel:
         self._lower_flat = cols * self.nv + rows  # and of its mirror image
         n = self.nv
         self._terms_out = (np.empty((4, 4)), np.empty((6, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6))
+        self._chain_scratch = np.empty(chain_scratch_size(n))  # the compiled kernels' working arrays
+        self._inverse_scratch = np.empty((2, n, n))
         self.chain: ChainParameters | None = self._compiled_chain(dynamics == "compiled") if dynamics != "pinocchio" else None
         """The chain's parameters for :func:`~js10_env.chain.chain_terms` (compiled dynamics only)."""
         self._chain_args = self.chain.args() if self.chain is not None else ()
@@ -126,7 +128,7 @@ class AnalyticModel:
             for k in range(3):
                 q, qd = np.sin(np.arange(n) * (1.3 + k) + k), np.cos(np.arange(n) * (0.7 + k)) * (1 + k)
                 reference = self._pinocchio_terms(q, qd)
-                chain_terms(q, qd, *chain.args(), *out)
+                chain_terms(q, qd, *chain.args(), *out, self._chain_scratch)
                 for name, ref, got in zip(("pose", "J", "A", "nle", "g", "Jdot qdot"), reference, out, strict=True):
                     ref = np.triu(ref) + np.triu(ref, 1).T if name == "A" else ref
                     if np.abs(ref - got).max() > 1e-9 * max(1.0, float(np.abs(ref).max())):
@@ -204,7 +206,7 @@ class AnalyticModel:
         the next pass. :meth:`update` is this plus :meth:`pack`."""
         if self.chain is not None:
             out = self._terms_out
-            chain_terms(q, qd, *self._chain_args, *out)
+            chain_terms(q, qd, *self._chain_args, *out, self._chain_scratch)
             return out
         return self._pinocchio_terms(q, qd)
 
@@ -226,7 +228,7 @@ class AnalyticModel:
         pose, jac, mass_upper, nle, gravity, jdot_qdot = terms
         ok = pack_model_state(
             q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, out.position, out.rotation, out.twist, out.jacobian,
-            out.jdot_qdot, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity, out.q, out.qd,
+            out.jdot_qdot, out.mass_matrix, out.mass_matrix_inv, out.coriolis, out.gravity, out.q, out.qd, self._inverse_scratch,
         )  # fmt: skip
         if not ok:
             raise InputError(f"A(q) is singular at q = {out.q}")

@@ -1,7 +1,7 @@
 """The env's physics loop as one compiled call per policy step.
 
 :func:`run_physics_steps` runs the ``frame_skip`` physics steps of one policy step without
-returning to Python: at each one the analytic model (:func:`js10_env.chain.chain_terms_into`), the
+returning to Python: at each one the analytic model (:func:`js10_env.chain.chain_terms`), the
 null-space torque of the obstacle's potential (eq. 4.5-4.7), the null-space joint-limit potential, the
 posture target of the null-space actions (:func:`posture_null_torque`), the env's control step
 (:func:`js10_env.control.kernels.physics_step`: F/T reading, eq. 4.18-4.19, the OSC, the
@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from js10_env import _numba_cache  # noqa: F401  (numba's cache dir, keyed by the kernel sources: before any kernel is defined)
-from js10_env.chain import chain_scratch_size, chain_terms_into
+from js10_env.chain import chain_scratch_size, chain_terms
 from js10_env.control.kernels import (
     HAVE_NUMBA,
     _jit,
@@ -423,7 +423,7 @@ if HAVE_NUMBA:
         force_limit = floats[F_FORCE_LIMIT]
         ints[I_PENDING] = 0
         for i in range(start, stop):
-            chain_terms_into(
+            chain_terms(
                 qpos, qvel, placements, masses, coms, inertias, armature, gravity, frame_joint, frame_placement, pose, jac, mass, nle, grav,
                 jdq, chain_scratch,
             )  # fmt: skip
@@ -460,7 +460,7 @@ else:  # pragma: no cover - without numba the env runs its step-by-step path
 
 def terms_record(n: int) -> np.ndarray:
     """Scratch arrays for the model's terms inside :func:`run_physics_steps` (one record): the
-    terms, and ``chain_scratch``, the working arrays of :func:`~js10_env.chain.chain_terms_into`."""
+    terms, and ``chain_scratch``, the working arrays of :func:`~js10_env.chain.chain_terms`."""
     f8 = np.float64
     dtype = np.dtype(
         [

@@ -372,11 +372,11 @@ def test_policy_step_records_equal_the_numpy_batch(in_plane: bool) -> None:
     np.testing.assert_array_equal(peak, np.abs(torques[:done]).max(axis=1))
 
 
-def test_chain_terms_into_ignores_what_its_scratch_holds(model: AnalyticModel) -> None:
-    """chain_terms_into (the physics loop's allocation-free model terms) writes each working value
-    before it reads it: a scratch array of NaN or of random numbers gives chain_terms's terms to
-    the bit, and they match Pinocchio's."""
-    from js10_env.chain import chain_scratch_size, chain_terms, chain_terms_into
+def test_chain_terms_ignores_what_its_scratch_holds(model: AnalyticModel) -> None:
+    """chain_terms (the physics loop's allocation-free model terms) writes each working value
+    before it reads it: a scratch array of NaN or of random numbers gives the terms of a zeroed
+    scratch to the bit, and they match Pinocchio's."""
+    from js10_env.chain import chain_scratch_size, chain_terms
 
     rng = np.random.default_rng(12)
     chain = model.chain
@@ -384,11 +384,11 @@ def test_chain_terms_into_ignores_what_its_scratch_holds(model: AnalyticModel) -
     n = model.nv
     for q, qd in random_states(5, seed=12):
         expected = (np.empty((4, 4)), np.empty((6, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6))
-        chain_terms(q, qd, *chain.args(), *expected)
+        chain_terms(q, qd, *chain.args(), *expected, np.zeros(chain_scratch_size(n)))
         for fill in (np.nan, None):
             scratch = np.full(chain_scratch_size(n), np.nan) if fill is not None else rng.normal(0.0, 1e3, chain_scratch_size(n))
             got = tuple(np.full_like(a, np.nan) for a in expected)
-            chain_terms_into(q, qd, *chain.args(), *got, scratch)
+            chain_terms(q, qd, *chain.args(), *got, scratch)
             for a, b in zip(expected, got, strict=True):
                 np.testing.assert_array_equal(a, b)
         pinocchio_mass = model._pinocchio_terms(q, qd)[2]

@@ -270,28 +270,14 @@ def pack_model_state(
     grav: np.ndarray,
     q_out: np.ndarray,
     qd_out: np.ndarray,
+    inverse_scratch: np.ndarray,
 ) -> bool:
     """Pinocchio's outputs into the caller's arrays (a :class:`~js10_env.model.ModelState`'s):
     position, rotation, twist J qdot, copies of J and Jdot qdot, A(q) (symmetrized from its upper
     triangle), A^-1, b = nle - g, g, and copies of q and qd; False if A is singular. Writing into
     the caller's arrays saves boxing returned ones (~1 us each): the env's physics loop reuses
-    one state (and views of it)."""
-    n = qd.shape[0]
-    return _pack_model_state_into(
-        q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, position, rotation, twist, jac_out, jdot_qdot_out, mass, mass_inv,
-        coriolis, grav, q_out, qd_out, np.empty((n, n)), np.empty((n, n)),
-    )  # fmt: skip
-
-
-@_jit_inline
-def _pack_model_state_into(
-    q: np.ndarray, qd: np.ndarray, pose: np.ndarray, jac: np.ndarray, mass_upper: np.ndarray, nle: np.ndarray, gravity: np.ndarray,
-    jdot_qdot: np.ndarray, position: np.ndarray, rotation: np.ndarray, twist: np.ndarray, jac_out: np.ndarray,
-    jdot_qdot_out: np.ndarray, mass: np.ndarray, mass_inv: np.ndarray, coriolis: np.ndarray, grav: np.ndarray, q_out: np.ndarray,
-    qd_out: np.ndarray, work: np.ndarray, inverse: np.ndarray,
-) -> bool:  # fmt: skip
-    """:func:`pack_model_state` with the inverse's working arrays given: ``work`` and ``inverse``
-    (n, n), contents ignored."""
+    one state (and views of it). ``inverse_scratch`` (2, n, n, contents ignored) holds the
+    inverse's elimination, so that the physics loop allocates nothing here."""
     n = qd.shape[0]
     for i in range(n):
         q_out[i] = q[i]
@@ -312,6 +298,7 @@ def _pack_model_state_into(
     for i in range(n):
         for j in range(n):
             mass[i, j] = mass_upper[i, j] if j >= i else mass_upper[j, i]
+    work, inverse = inverse_scratch[0], inverse_scratch[1]
     for i in range(n):  # invert(mass): the same elimination, on the caller's arrays
         for j in range(n):
             work[i, j] = mass[i, j]
@@ -520,9 +507,8 @@ def _joint_torque_into(
         torque[i] = acc + tail[i]
 
 
-@_jit
 def osc_scratch_size(n: int) -> int:
-    """The length of :func:`osc_torque_into`'s scratch array for ``n`` joints (up to 6 task axes)."""
+    """The length of :func:`osc_torque`'s scratch array for ``n`` joints (up to 6 task axes)."""
     return 168 + 11 * n
 
 
@@ -559,6 +545,7 @@ def osc_torque(
     gamma0_out: np.ndarray,
     lam_out: np.ndarray,
     error_out: np.ndarray,
+    scratch: np.ndarray,
 ) -> int:
     """One step of the lean OSC law for k = len(kp) leading task axes (3: position, 6: all),
     written into the caller's arrays: torque (n,), f_star (k,), gamma0 (n,), Lambda (k, k),
@@ -570,54 +557,11 @@ def osc_torque(
     singularity_gain, singularity_threshold, null_space_dissipation, inverse_floor].
     ``force_integral`` (6,) is updated in place (eq. 4.16's integrator). Returns the status,
     1 when Lambda^-1 is singular with the plain inverse (torque and gamma0 then zero).
+
+    ``scratch`` (at least :func:`osc_scratch_size` long, contents ignored) holds the working
+    arrays, so that the env's physics loop allocates nothing here at each physics step (only the
+    rare floored inverse of Lambda^-1 and the singular plain one still allocate).
     """
-    return osc_torque_into(
-        jac, mass_inv, mass, q, qd, position, rotation, twist, jdot_qdot, coriolis, gravity, target_position, target_rotation, target_velocity,
-        target_acceleration, kp, kv, omega, omega_bar, wrench_desired, wrench_measured, force_integral, extra_f_star, null_torque, flags, params,
-        torque_out, f_star_out, gamma0_out, lam_out, error_out,
-        np.empty(osc_scratch_size(qd.shape[0])),
-    )  # fmt: skip
-
-
-@_jit
-def osc_torque_into(
-    jac: np.ndarray,
-    mass_inv: np.ndarray,
-    mass: np.ndarray,
-    q: np.ndarray,
-    qd: np.ndarray,
-    position: np.ndarray,
-    rotation: np.ndarray,
-    twist: np.ndarray,
-    jdot_qdot: np.ndarray,
-    coriolis: np.ndarray,
-    gravity: np.ndarray,
-    target_position: np.ndarray,
-    target_rotation: np.ndarray,
-    target_velocity: np.ndarray,
-    target_acceleration: np.ndarray,
-    kp: np.ndarray,
-    kv: np.ndarray,
-    omega: np.ndarray,
-    omega_bar: np.ndarray,
-    wrench_desired: np.ndarray,
-    wrench_measured: np.ndarray,
-    force_integral: np.ndarray,
-    extra_f_star: np.ndarray,
-    null_torque: np.ndarray,
-    flags: np.ndarray,
-    params: np.ndarray,
-    torque_out: np.ndarray,
-    f_star_out: np.ndarray,
-    gamma0_out: np.ndarray,
-    lam_out: np.ndarray,
-    error_out: np.ndarray,
-    scratch: np.ndarray,
-) -> int:
-    """:func:`osc_torque`, its working arrays carved out of ``scratch`` (at least
-    :func:`osc_scratch_size` long, contents ignored) instead of allocated: the env's physics loop
-    calls it at every physics step. The arithmetic is the same, operation for operation (only
-    the rare floored inverse of Lambda^-1 and the singular plain one still allocate)."""
     n = qd.shape[0]
     k = kp.shape[0]
     use_force, use_extra, use_null = flags[0] != 0, flags[1] != 0, flags[2] != 0
@@ -1072,7 +1016,7 @@ def physics_workspace(n: int, k: int, frame_skip: int) -> np.ndarray:
       after-impact Kd, impact detection force, latched 0/1, damping on every task axis 0/1,
       eq. 4.19 profile 0/1/2, :data:`~js10_env.control.osc.APPROACH_PROFILES`' index), torque_limit (n,), zero_null (n,);
     * scratch: wrench (6,, the F/T reading), extra (6,, the extra F* of eq. 4.18-4.19),
-      osc_scratch (:func:`osc_torque_into`'s working arrays), inverse_scratch (2, n, n: A^-1's);
+      osc_scratch (:func:`osc_torque`'s working arrays), inverse_scratch (2, n, n: A^-1's);
     * the policy step's records, one row per physics step: torques (frame_skip, n), demands,
       speeds, orientation_errors (frame_skip,), positions (frame_skip, 3).
     """
@@ -1110,10 +1054,9 @@ def pack_workspace_state(
     """:func:`pack_model_state` into the model-state fields of the record ``ws``
     (:func:`physics_workspace`); False if A is singular."""
     w = ws[0]
-    inverse_scratch = w.inverse_scratch
-    return _pack_model_state_into(
+    return pack_model_state(
         q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, w.position, w.rotation, w.twist, w.jacobian,
-        w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd, inverse_scratch[0], inverse_scratch[1],
+        w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd, w.inverse_scratch,
     )  # fmt: skip
 
 
@@ -1179,7 +1122,7 @@ def physics_step(
             flags[1] = 0
     torque, error = w.torque, w.error
     k = omega.shape[0]
-    status = osc_torque_into(
+    status = osc_torque(
         w.jacobian, w.mass_matrix_inv, w.mass_matrix, w.q, w.qd, position, w.rotation, twist, w.jdot_qdot, w.coriolis, w.gravity,
         target_positions[row], w.target_rotation, target_velocities[row], target_accelerations[row], kp, kv, omega, omega_bar,
         wrench_desired, wrench, force_integral, extra, null_torque, flags, params,

@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from js10_env.control.kernels import HAVE_NUMBA, approach_damping, osc_torque, singularity_escape_gradient
+from js10_env.control.kernels import HAVE_NUMBA, approach_damping, osc_scratch_size, osc_torque, singularity_escape_gradient
 from js10_env.errors import ConfigError, InputError
 from js10_env.model import ModelState
 
@@ -570,6 +570,7 @@ class OperationalSpaceController:
         self._last_wrench = np.zeros(6)
         k = 3 if self._position_only else 6
         self._eye_k, self._zeros6 = np.eye(k), np.zeros(6)  # stand-ins for absent inputs (not read)
+        self._osc_scratch = np.empty(0)  # osc_torque's working arrays, sized on first use
         # the kernel's flags and parameters (see kernels.osc_torque); dt and the per-call flags change
         self._flags = np.array(
             [0, 0, 0, c.compensate_coriolis, c.compensate_null_space_bias, c.inertia_inverse == "plain", c.force_law == "printed", self._two_sided],
@@ -773,13 +774,15 @@ class OperationalSpaceController:
         if out is None or out.lam.shape != (k, k) or out.torque.shape != (n,):
             out = ControlOutput(np.empty(n), np.empty(k), np.empty(n), np.empty((k, k)), np.empty(6))
         zeros = self._zeros6
+        if self._osc_scratch.shape[0] != osc_scratch_size(n):
+            self._osc_scratch = np.empty(osc_scratch_size(n))
         status = osc_torque(
             state.jacobian, state.mass_matrix_inv, state.mass_matrix, state.q, state.qd, state.position, state.rotation,
             state.twist, state.jdot_qdot, state.coriolis, state.gravity,
             target.position, target.rotation, target.velocity, target.acceleration,
             kp, kv, omega, omega_bar, wrench_d, zeros if measured_wrench is None else measured_wrench, integral,
             zeros if extra_f_star is None else extra_f_star, zeros if null_torque is None else null_torque, flags, params,
-            out.torque, out.f_star, out.null_torque, out.lam, out.error,
+            out.torque, out.f_star, out.null_torque, out.lam, out.error, self._osc_scratch,
         )  # fmt: skip
         if status:
             raise np.linalg.LinAlgError("Lambda^-1 is singular (inertia_inverse='plain')")
