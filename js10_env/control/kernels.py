@@ -80,13 +80,24 @@ def _invert_in_place(m: np.ndarray, inv: np.ndarray) -> bool:
     return True
 
 
+@_jit_inline
+def _invert_into(a: np.ndarray, work: np.ndarray, inv: np.ndarray) -> bool:
+    """:func:`invert` of ``a`` into ``inv``, with ``work`` (the same shape, contents ignored) for
+    the elimination; ``a`` is left as it is."""
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(n):
+            work[i, j] = a[i, j]
+            inv[i, j] = 1.0 if i == j else 0.0
+    return _invert_in_place(work, inv)
+
+
 @_jit
 def invert(a: np.ndarray) -> tuple[np.ndarray, bool]:
     """Inverse of a small square matrix by Gauss-Jordan elimination with partial pivoting (as
     LAPACK's LU in ``np.linalg.inv``); ``ok`` is False if a pivot is zero or not finite."""
-    m = a.copy()
-    inv = np.eye(a.shape[0])
-    ok = _invert_in_place(m, inv)
+    inv = np.empty(a.shape)
+    ok = _invert_into(a, np.empty(a.shape), inv)
     return inv, ok
 
 
@@ -199,11 +210,7 @@ def _exact_inverse_into(lambda_inv: np.ndarray, floor: float, work: np.ndarray, 
     """Lambda = (Lambda^-1)^-1 by :func:`_invert_in_place` into ``lam`` (``work``: scratch of the same
     shape); True while its trace shows every eigenvalue of Lambda^-1 at or above ``floor``."""
     k = lambda_inv.shape[0]
-    for i in range(k):
-        for j in range(k):
-            work[i, j] = lambda_inv[i, j]
-            lam[i, j] = 1.0 if i == j else 0.0
-    ok = _invert_in_place(work, lam)
+    ok = _invert_into(lambda_inv, work, lam)
     trace = 0.0
     for i in range(k):
         trace += lam[i, i]
@@ -298,12 +305,8 @@ def pack_model_state(
     for i in range(n):
         for j in range(n):
             mass[i, j] = mass_upper[i, j] if j >= i else mass_upper[j, i]
-    work, inverse = inverse_scratch[0], inverse_scratch[1]
-    for i in range(n):  # invert(mass): the same elimination, on the caller's arrays
-        for j in range(n):
-            work[i, j] = mass[i, j]
-            inverse[i, j] = 1.0 if i == j else 0.0
-    ok = _invert_in_place(work, inverse)
+    inverse = inverse_scratch[1]
+    ok = _invert_into(mass, inverse_scratch[0], inverse)
     for i in range(n):  # exactly symmetric, as the numpy path's mirrored upper triangle
         for j in range(n):
             mass_inv[i, j] = inverse[i, j] if j >= i else inverse[j, i]
@@ -581,11 +584,7 @@ def osc_torque(
         drive[i] = target_acceleration[i] - kv[i] * (twist[i] - target_velocity[i]) - kp[i] * err[i]
     _task_inertia_inverse_into(jac, mass_inv, k, jai, lam_inv)
     if plain:
-        for i in range(k):  # invert(lam_inv): the same elimination, on scratch
-            for j in range(k):
-                work[i, j] = lam_inv[i, j]
-                lam[i, j] = 1.0 if i == j else 0.0
-        ok = _invert_in_place(work, lam)
+        ok = _invert_into(lam_inv, work, lam)
         trace = 0.0
         for i in range(k):
             trace += lam[i, i]
