@@ -320,10 +320,12 @@ if HAVE_NUMBA:
         jl_gain = floats[F_JL_GAIN]
         null_torque = zero_null
         if avoid:
+            # the argument types of the env's Python calls (ObstaclePotential.near), so that numba compiles the kernel
+            # once, not once more: the record's fields as plain arrays ([:]), with_torque a runtime bool (avoid, True here)
             null_torque = obstacle_psp_torque(
-                w.q, w.qd, psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
+                w.q[:], w.qd[:], psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
                 obstacle_center, floats[F_OBSTACLE_RADIUS], floats[F_OBSTACLE_GAIN], floats[F_OBSTACLE_INFLUENCE], 1e-3,
-                w.mass_matrix_inv, True, w.jacobian, ints[I_TOOL_INERTIA] != 0,
+                w.mass_matrix_inv[:], avoid, w.jacobian[:], ints[I_TOOL_INERTIA] != 0,
             )[0]  # fmt: skip
         if jl_gain != 0.0:
             jl = joint_limit_null_torque(w.q, w.mass_matrix, q_lower, q_upper, jl_gain, floats[F_JL_MARGIN])
