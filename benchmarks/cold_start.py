@@ -3,7 +3,8 @@ a fresh process with an empty numba cache (``NUMBA_CACHE_DIR`` set to a new fold
 package's own cache is left alone), then the same in a second process that finds the cache.
 
 The first step compiles the kernels the task needs (numba, ``cache=True``); later processes
-load them from the cache, as SubprocVecEnv workers and later runs do. ``--checkout DIR``
+load them from the cache, as SubprocVecEnv workers and later runs do. The last row is a Polishing
+env that records a trace (``record_trace=True``, as the figures do), which runs the step-by-step path. ``--checkout DIR``
 measures the package in another checkout (e.g. an earlier commit's worktree) instead.
 Run: python benchmarks/cold_start.py [--checkout DIR]
 """
@@ -24,13 +25,17 @@ if len(sys.argv) > 1:
 t = time.perf_counter()
 from js10_env.env import JS10Env
 out = {"import": time.perf_counter() - t}
-for task, kwargs in (("FreeMotion", {}), ("FreeMotion", {"task_dof": 6}), ("SingularApproach", {}), ("ObstacleCircling", {}), ("Polishing", {})):
+CASES = (
+    ("FreeMotion", {}, ""), ("FreeMotion", {"task_dof": 6}, "-6dof"), ("SingularApproach", {}, ""), ("ObstacleCircling", {}, ""),
+    ("Polishing", {}, ""), ("Polishing", {"record_trace": True}, "-traced"),
+)  # the last: the step-by-step path that a recorded trace (the figures) runs
+for task, kwargs, suffix in CASES:
     t = time.perf_counter()
     env = JS10Env(task=task, **kwargs)
     env.reset(seed=0)
     t1 = time.perf_counter()
     env.step(env.action_space.sample())
-    name = task + ("-6dof" if kwargs else "")
+    name = task + suffix
     out[name] = (t1 - t, time.perf_counter() - t1, getattr(env, "physics_loop", "per-step"))
 import js10_env
 out["package"] = js10_env.__file__

@@ -315,23 +315,26 @@ if HAVE_NUMBA:
         """The null-space torque Gamma_0's additions at the packed state ``w`` (the workspace
         record): eq. 4.5-4.7's obstacle potential (when ``ints[I_AVOID]``), the joint-limit
         potential (gain ``floats[F_JL_GAIN]``) and the posture target, summed in that order;
-        ``zero_null`` when none is on."""
+        ``zero_null`` when none is on.
+
+        The record's fields go to the kernels as plain arrays (``w.q[:]``; numba types a field itself as a nested
+        array): the types of the env's Python calls of the same kernels, so that numba compiles each of them once."""
         avoid = ints[I_AVOID] != 0
         jl_gain = floats[F_JL_GAIN]
         null_torque = zero_null
         if avoid:
-            # the argument types of the env's Python calls (ObstaclePotential.near), so that numba compiles the kernel
-            # once, not once more: the record's fields as plain arrays ([:]), with_torque a runtime bool (avoid, True here)
+            # with_torque a runtime bool (avoid, True here), as in ObstaclePotential.near's calls: a literal True
+            # would be another type, and another compiled variant
             null_torque = obstacle_psp_torque(
                 w.q[:], w.qd[:], psp_joints, psp_segment_joint, psp_segment_placements, psp_starts, psp_ends, psp_radii,
                 obstacle_center, floats[F_OBSTACLE_RADIUS], floats[F_OBSTACLE_GAIN], floats[F_OBSTACLE_INFLUENCE], 1e-3,
                 w.mass_matrix_inv[:], avoid, w.jacobian[:], ints[I_TOOL_INERTIA] != 0,
             )[0]  # fmt: skip
         if jl_gain != 0.0:
-            jl = joint_limit_null_torque(w.q, w.mass_matrix, q_lower, q_upper, jl_gain, floats[F_JL_MARGIN])
+            jl = joint_limit_null_torque(w.q[:], w.mass_matrix[:], q_lower, q_upper, jl_gain, floats[F_JL_MARGIN])
             null_torque = jl if not avoid else null_torque + jl
         if posture_gain != 0.0:  # the posture target of the null-space actions
-            posture = posture_null_torque(w.q, w.mass_matrix, posture_target, posture_gain)
+            posture = posture_null_torque(w.q[:], w.mass_matrix[:], posture_target, posture_gain)
             null_torque = posture if not (avoid or jl_gain != 0.0) else null_torque + posture
         return null_torque
 
@@ -414,8 +417,8 @@ if HAVE_NUMBA:
         or :data:`NEEDS_PYTHON`. ``terms`` is a (6,)-field record of scratch arrays for the
         model's terms; ``warnings`` is MuJoCo's warning counters (``mjData.warning.number``),
         ``warnings_at_start`` their copy at the start of the policy step."""
-        t = terms[0]
-        pose, jac, mass, nle, grav, jdq, chain_scratch = t.pose, t.jac, t.mass, t.nle, t.grav, t.jdq, t.chain_scratch
+        t = terms[0]  # its fields as plain arrays ([:]): the types of the Python calls of chain_terms and physics_step
+        pose, jac, mass, nle, grav, jdq, chain_scratch = t.pose[:], t.jac[:], t.mass[:], t.nle[:], t.grav[:], t.jdq[:], t.chain_scratch[:]
         w = ws[0]
         model, data = ints[I_MODEL], ints[I_DATA]
         fields = carray(_i32_ptr(data), (ints[I_OFF_NL] // 4 + 1,))
@@ -444,7 +447,7 @@ if HAVE_NUMBA:
             )  # fmt: skip
             if status != 0:
                 return i, status
-            if not torques_finite(w.torque):
+            if not torques_finite(w.torque[:]):
                 return i, NONFINITE_TORQUE
             _mj_step(ints[I_STEP_FN], model, data)
             if friction:

@@ -1051,11 +1051,14 @@ def pack_workspace_state(
     jdot_qdot: np.ndarray,
 ) -> bool:
     """:func:`pack_model_state` into the model-state fields of the record ``ws``
-    (:func:`physics_workspace`); False if A is singular."""
+    (:func:`physics_workspace`); False if A is singular.
+
+    The record's fields go in as plain arrays (``[:]``; numba types a field itself as a nested array), the types of
+    :class:`~js10_env.model.AnalyticModel`'s Python calls, so that numba compiles one variant of the kernel for both."""
     w = ws[0]
     return pack_model_state(
-        q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, w.position, w.rotation, w.twist, w.jacobian,
-        w.jdot_qdot, w.mass_matrix, w.mass_matrix_inv, w.coriolis, w.gravity, w.q, w.qd, w.inverse_scratch,
+        q, qd, pose, jac, mass_upper, nle, gravity, jdot_qdot, w.position[:], w.rotation[:], w.twist[:], w.jacobian[:],
+        w.jdot_qdot[:], w.mass_matrix[:], w.mass_matrix_inv[:], w.coriolis[:], w.gravity[:], w.q[:], w.qd[:], w.inverse_scratch[:],
     )  # fmt: skip
 
 
@@ -1104,7 +1107,7 @@ def physics_step(
         return 2
     if flags[0] != 0:
         address = w.ft_address
-        rotate_wrench(ft_xmat, sensordata, address[0], address[1], w.ft_tare, ft_noise[row], wrench)
+        rotate_wrench(ft_xmat, sensordata, address[0], address[1], w.ft_tare[:], ft_noise[row], wrench[:])  # [:]: see pack_workspace_state
         if -wrench[2] > approach[4]:
             approach[5] = 1.0
         gain = approach_damping(position[2] - approach[0], approach[1], approach[2], int(approach[7]))  # eq. 4.19
