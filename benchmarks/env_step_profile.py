@@ -37,34 +37,51 @@ WRAPPED = (
 
 
 def profile(task: str, episodes: int) -> None:
+    """Split ``episodes`` random-action episodes of ``task`` into its parts, and print the split."""
     env = JS10Env(task=task)
     if env.physics_loop != "compiled":
         print(f"{task}: the compiled loop is not available here ({env.physics_loop}); nothing to split")
         return
-    spent: dict[str, float] = collections.defaultdict(float)
-
-    def wrap(obj: Any, name: str, label: str) -> None:
-        inner = getattr(obj, name)
-
-        def timed(*args: Any, **kwargs: Any) -> Any:
-            t = time.perf_counter()
-            result = inner(*args, **kwargs)
-            spent[label] += time.perf_counter() - t
-            return result
-
-        setattr(obj, name, timed)
-
     env.reset(seed=episodes)  # warm-up, not timed: loads the compiled kernels
     env.step(env.action_space.sample())
+    spent: dict[str, float] = collections.defaultdict(float)
+    physics_steps = [0]
+    _instrument(env, spent)
+    loop = env_module.run_physics_steps
+    env_module.run_physics_steps = _timed_loop(loop, spent, physics_steps)
+    try:
+        steps, total, raw = _run_episodes(env, episodes)
+    finally:
+        env_module.run_physics_steps = loop
+    _report(task, steps, total, raw, spent, physics_steps[0])
+
+
+def _wrap(obj: Any, name: str, label: str, spent: dict[str, float]) -> None:
+    """Replace method ``name`` of ``obj`` by a wrapper that adds its time to ``spent[label]``."""
+    inner = getattr(obj, name)
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        t = time.perf_counter()
+        result = inner(*args, **kwargs)
+        spent[label] += time.perf_counter() - t
+        return result
+
+    setattr(obj, name, timed)
+
+
+def _instrument(env: JS10Env, spent: dict[str, float]) -> None:
+    """Time the env's parts of :data:`WRAPPED` and the task's record, reward and policy update."""
     for part, name, label in WRAPPED:
         obj = env if part == "env" else getattr(env, part)
         if obj is not None:
-            wrap(obj, name, label)
+            _wrap(obj, name, label, spent)
     for name in ("record", "reward_terms", "policy_update"):
         if hasattr(env.task, name):
-            wrap(env.task, name, f"task.{name}")
-    loop = env_module.run_physics_steps
-    physics_steps = [0]
+            _wrap(env.task, name, f"task.{name}", spent)
+
+
+def _timed_loop(loop: Any, spent: dict[str, float], physics_steps: list[int]) -> Any:
+    """The compiled loop, timed, counting the physics steps it runs into ``physics_steps[0]``."""
 
     def timed_loop(*args: Any) -> Any:
         t = time.perf_counter()
@@ -73,32 +90,37 @@ def profile(task: str, episodes: int) -> None:
         physics_steps[0] += result[0] - args[2] + (1 if result[1] != 0 else 0)
         return result
 
-    env_module.run_physics_steps = timed_loop
+    return timed_loop
+
+
+def _run_episodes(env: JS10Env, episodes: int) -> tuple[int, float, list[float]]:
+    """(env steps, their total time in s, raw ``mj_step`` times on copies of the state every 25 steps)."""
     rng = np.random.default_rng(0)
     steps, total, raw = 0, 0.0, []
-    try:
-        for episode in range(episodes):
-            env.reset(seed=episode)
-            while True:
-                action = rng.uniform(-1.0, 1.0, env.action_space.shape)
+    for episode in range(episodes):
+        env.reset(seed=episode)
+        while True:
+            action = rng.uniform(-1.0, 1.0, env.action_space.shape)
+            t = time.perf_counter()
+            _, _, terminated, truncated, _ = env.step(action)
+            total += time.perf_counter() - t
+            steps += 1
+            if steps % 25 == 0:  # mj_step alone on a copy of this state, 200 steps
+                m = env.plant.model
+                copy = mujoco.MjData(m)
+                mujoco.mj_copyData(copy, m, env.plant.data)
                 t = time.perf_counter()
-                _, _, terminated, truncated, _ = env.step(action)
-                total += time.perf_counter() - t
-                steps += 1
-                if steps % 25 == 0:  # mj_step alone on a copy of this state, 200 steps
-                    m = env.plant.model
-                    copy = mujoco.MjData(m)
-                    mujoco.mj_copyData(copy, m, env.plant.data)
-                    t = time.perf_counter()
-                    for _ in range(200):
-                        mujoco.mj_step(m, copy)
-                    raw.append((time.perf_counter() - t) / 200)
-                if terminated or truncated:
-                    break
-    finally:
-        env_module.run_physics_steps = loop
+                for _ in range(200):
+                    mujoco.mj_step(m, copy)
+                raw.append((time.perf_counter() - t) / 200)
+            if terminated or truncated:
+                break
+    return steps, total, raw
+
+
+def _report(task: str, steps: int, total: float, raw: list[float], spent: dict[str, float], physics_steps: int) -> None:
     us = 1e6 / steps
-    per_physics = spent["run_physics_steps"] / max(physics_steps[0], 1) * 1e6
+    per_physics = spent["run_physics_steps"] / max(physics_steps, 1) * 1e6
     outside = total * us - spent["run_physics_steps"] * us
     print(f"{task}: {steps} env steps, {total * us:.0f} us each ({1e6 / (total * us):.0f} env steps/s)")
     alone = np.median(raw) * 1e6

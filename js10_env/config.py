@@ -251,8 +251,37 @@ class EnvConfig:
     """Rendered image height (pixels, 16..8192)."""
 
     def __post_init__(self) -> None:
+        self._check_modes()
+        self._check_numbers()
+        _interval("stiffness_range", self.stiffness_range, 0.0, 1e5, open_low=True)
+        _interval("damping_ratio_range", self.damping_ratio_range, 0.0, 10.0)
+        _interval("approach_threshold_range", self.approach_threshold_range, 0.0, 1.0, open_low=True)
+        lo_t, hi_t = self.approach_threshold_range
+        if not lo_t <= self.approach_threshold <= hi_t:
+            raise ConfigError(f"approach_threshold must lie within approach_threshold_range {self.approach_threshold_range!r}, got {self.approach_threshold!r}")
+        if self.plant_effects is not None and not isinstance(self.plant_effects, PlantEffects):
+            raise ConfigError(f"plant_effects must be a PlantEffects or None, got {type(self.plant_effects).__name__}")
+        self._check_plant()
+        self._check_observation_extras()
+        if self.residual_base is not None and not isinstance(self.residual_base, dict):
+            raise ConfigError(f"residual_base must be a dict of action_for's arguments or None, got {self.residual_base!r}")
+        if self.clearance_reward_distance is not None:
+            from js10_env.tasks import check_clearance_reward_distance
+
+            if self.task != "ObstacleCircling":
+                raise ConfigError(f"clearance_reward_distance is for ObstacleCircling only, got task={self.task!r}")
+            check_clearance_reward_distance(self.clearance_reward_distance)
+        if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
+            raise ConfigError(f"reward_weights must be a dict of term name -> weight or None, got {self.reward_weights!r}")
+        object.__setattr__(self, "osc", self.osc_config())
+        if self.thesis_literal:
+            self._apply_thesis_literal()
+
+    def _check_modes(self) -> None:
+        """The task, the string options and the servos' mode requirements, and the bool options."""
         from js10_env.tasks import TASKS
 
+        _choice("task", self.task, tuple(TASKS))
         _choice("task", self.task, tuple(TASKS))
         _choice("action_mode", self.action_mode, ACTION_MODES)
         _choice("offset_mode", self.offset_mode, OFFSET_MODES)
@@ -277,6 +306,9 @@ class EnvConfig:
             _choice("render_mode", self.render_mode, RENDER_MODES)
         for name in BOOL_OPTIONS:
             _boolean(name, getattr(self, name))
+
+    def _check_numbers(self) -> None:
+        """The integer and number options, and the null-space actions' settings."""
         _integer("task_dof", self.task_dof, 3, 6)
         if self.task_dof not in (3, 6) or (self.task != "FreeMotion" and self.task_dof != 3):
             raise ConfigError(f"task_dof must be 3, or 6 for FreeMotion, got task_dof={self.task_dof!r} for {self.task}")
@@ -292,29 +324,6 @@ class EnvConfig:
         _number("joint_limit_gain", self.joint_limit_gain, low=0.0)
         _number("joint_limit_margin", self.joint_limit_margin, positive=True, high=math.pi)
         self._check_null_space()
-        _interval("stiffness_range", self.stiffness_range, 0.0, 1e5, open_low=True)
-        _interval("damping_ratio_range", self.damping_ratio_range, 0.0, 10.0)
-        _interval("approach_threshold_range", self.approach_threshold_range, 0.0, 1.0, open_low=True)
-        lo_t, hi_t = self.approach_threshold_range
-        if not lo_t <= self.approach_threshold <= hi_t:
-            raise ConfigError(f"approach_threshold must lie within approach_threshold_range {self.approach_threshold_range!r}, got {self.approach_threshold!r}")
-        if self.plant_effects is not None and not isinstance(self.plant_effects, PlantEffects):
-            raise ConfigError(f"plant_effects must be a PlantEffects or None, got {type(self.plant_effects).__name__}")
-        self._check_plant()
-        self._check_observation_extras()
-        if self.residual_base is not None and not isinstance(self.residual_base, dict):
-            raise ConfigError(f"residual_base must be a dict of action_for's arguments or None, got {self.residual_base!r}")
-        if self.clearance_reward_distance is not None:
-            from js10_env.tasks import check_clearance_reward_distance
-
-            if self.task != "ObstacleCircling":
-                raise ConfigError(f"clearance_reward_distance is for ObstacleCircling only, got task={self.task!r}")
-            check_clearance_reward_distance(self.clearance_reward_distance)
-        if self.reward_weights is not None and not isinstance(self.reward_weights, dict):
-            raise ConfigError(f"reward_weights must be a dict of term name -> weight or None, got {self.reward_weights!r}")
-        object.__setattr__(self, "osc", self.osc_config())
-        if self.thesis_literal:
-            self._apply_thesis_literal()
 
     def _apply_thesis_literal(self) -> None:
         """Set the printed laws of ``thesis_literal``, refusing an option that says otherwise."""
