@@ -48,12 +48,13 @@ def profile(task: str, episodes: int) -> None:
     physics_steps = [0]
     _instrument(env, spent)
     loop = env_module.run_physics_steps
-    env_module.run_physics_steps = _timed_loop(loop, spent, physics_steps)
+    env_module.run_physics_steps = timed = _timed_loop(loop, spent, physics_steps)
     try:
         steps, total, raw = _run_episodes(env, episodes)
     finally:
         env_module.run_physics_steps = loop
     _report(task, steps, total, raw, spent, physics_steps[0])
+    print(f"  the compiled loop's call with no physics step: {_call_overhead(loop, timed.last_args) * 1e6:.1f} us (its dispatch)")
 
 
 def _wrap(obj: Any, name: str, label: str, spent: dict[str, float]) -> None:
@@ -88,9 +89,21 @@ def _timed_loop(loop: Any, spent: dict[str, float], physics_steps: list[int]) ->
         result = loop(*args)
         spent["run_physics_steps"] += time.perf_counter() - t
         physics_steps[0] += result[0] - args[2] + (1 if result[1] != 0 else 0)
+        timed_loop.last_args = args  # type: ignore[attr-defined]
         return result
 
     return timed_loop
+
+
+def _call_overhead(loop: Any, args: tuple[Any, ...], calls: int = 2000) -> float:
+    """The compiled loop's cost per call with no physics step to run (start = stop): numba's dispatch
+    of its arguments, which is all one compiled call for N arms could save per arm (s)."""
+    empty = list(args)
+    empty[2] = empty[3]
+    t = time.perf_counter()
+    for _ in range(calls):
+        loop(*empty)
+    return (time.perf_counter() - t) / calls
 
 
 def _run_episodes(env: JS10Env, episodes: int) -> tuple[int, float, list[float]]:
