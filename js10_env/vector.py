@@ -44,7 +44,41 @@ def _autoreset_mode(value: object) -> AutoresetMode:
     raise ConfigError(f"autoreset_mode must be one of {list(AUTORESET_MODES)} or a gymnasium AutoresetMode, got {value!r}")
 
 
-class JS10VectorEnv(VectorEnv):
+class ArmAttributes:
+    """Gymnasium's ``SyncVectorEnv`` API for the arms' attributes, over a class's ``call_each``,
+    ``get_attr_each`` and ``set_attr_values`` (here and in the worker processes alike)."""
+
+    num_envs: int
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Per arm: its method ``name`` called with the arguments, or its attribute ``name`` if that is
+        not callable (as ``SyncVectorEnv.call``)."""
+        return tuple(self.call_each(name, range(self.num_envs), *args, **kwargs))  # type: ignore[attr-defined]
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Attribute ``name`` of every arm."""
+        return tuple(self.get_attr_each(name, range(self.num_envs)))  # type: ignore[attr-defined]
+
+    def set_attr(self, name: str, values: Any) -> None:
+        """Set attribute ``name`` of every arm: ``values[i]`` for arm i if ``values`` is a list or tuple
+        (of ``num_envs`` values), else ``values`` for every arm (as ``SyncVectorEnv.set_attr``)."""
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise InputError(f"set_attr's values must be one value, or a list or tuple of {self.num_envs} (one per env), got {len(values)}")
+        self.set_attr_values(name, list(values), range(self.num_envs))  # type: ignore[attr-defined]
+
+    @property
+    def np_random_seed(self) -> tuple[Any, ...]:
+        """Each arm's ``np_random_seed`` (the seed of its last seeded reset; as ``SyncVectorEnv``)."""
+        return self.get_attr("np_random_seed")
+
+    def render(self) -> tuple[Any, ...]:
+        """Each arm's frame (``render_mode="rgb_array"``; None per arm without a render mode)."""
+        return self.call("render")
+
+
+class JS10VectorEnv(ArmAttributes, VectorEnv):
     """``num_envs`` JS10 envs of one configuration in this process (see the module docstring).
 
     Args:
@@ -68,7 +102,7 @@ class JS10VectorEnv(VectorEnv):
         self.envs: list[JS10Env] = [JS10Env(**env_kwargs) for _ in range(num_envs)]
         first = self.envs[0]
         check_episode_length(max_episode_steps, first.max_steps)
-        init_batch(self, num_envs, first.observation_space, first.action_space, first.metadata)
+        init_batch(self, num_envs, first.observation_space, first.action_space, first.metadata, first.render_mode)
 
     # ------------------------------------------------------------------ the Gymnasium vector API
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -90,6 +124,11 @@ class JS10VectorEnv(VectorEnv):
         reset = np.ones(self.num_envs, dtype=np.bool_) if mask is None else mask
         self._terminated[reset] = self._truncated[reset] = self._ended[reset] = False
         return parts
+
+    def reset_each(self, seed: int | Sequence[int | None] | None = None) -> list[dict[str, Any]]:
+        """A reset of every env that keeps the infos apart (for :func:`sb3_vec_env`): env i's reset
+        info at i; the batch array holds the observations."""
+        return [info for (info,) in self.reset_parts(self._seeds(seed), None)]
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One policy step of every env; ended episodes reset per the autoreset mode."""
@@ -126,10 +165,10 @@ class JS10VectorEnv(VectorEnv):
         self._obs[i] = obs
         return [info]
 
-    def step_each(self, actions: np.ndarray) -> list[tuple[np.ndarray | None, dict[str, Any]]]:
+    def step_each(self, actions: np.ndarray) -> list[tuple[np.ndarray | None, dict[str, Any], dict[str, Any] | None]]:
         """A ``same_step`` step that keeps the per-env infos apart (for :func:`sb3_vec_env`): per env,
-        (the ended episode's final observation or None, the step's info). The batch arrays hold the
-        observations after any reset."""
+        (the ended episode's final observation or None, the step's info, the reset's info or None).
+        The batch arrays hold the observations after any reset."""
         check_same_step(self)
         return [final_and_info(parts) for parts in self.step_parts(actions)]
 
@@ -139,12 +178,18 @@ class JS10VectorEnv(VectorEnv):
         return [getattr(self.envs[i], name) for i in indices]
 
     def set_attr_each(self, name: str, value: Any, indices: Sequence[int]) -> None:
-        for i in indices:
+        """Set attribute ``name`` of each env in ``indices`` to ``value``."""
+        self.set_attr_values(name, [value] * len(indices), indices)
+
+    def set_attr_values(self, name: str, values: Sequence[Any], indices: Sequence[int]) -> None:
+        """Set attribute ``name`` of env ``indices[j]`` to ``values[j]``."""
+        for i, value in zip(indices, values, strict=True):
             setattr(self.envs[i], name, value)
 
     def call_each(self, name: str, indices: Sequence[int], *args: Any, **kwargs: Any) -> list[Any]:
-        """Method ``name`` of each env in ``indices`` called with the arguments."""
-        return [getattr(self.envs[i], name)(*args, **kwargs) for i in indices]
+        """Method ``name`` of each env in ``indices`` called with the arguments (its attribute
+        ``name`` where that is not callable, as Gymnasium's ``SyncVectorEnv.call``)."""
+        return [call_or_get(self.envs[i], name, args, kwargs) for i in indices]
 
     # ------------------------------------------------------------------ checks
     def _prepare(self, actions: np.ndarray) -> np.ndarray:
@@ -191,13 +236,14 @@ class JS10VectorEnv(VectorEnv):
         return arr
 
 
-def init_batch(vector_env: VectorEnv, num_envs: int, single_obs: Any, single_act: Any, metadata: dict[str, Any]) -> None:
-    """The vector env's spaces, metadata and preallocated batch arrays (observations, rewards,
-    flags, and ``_ended``: the envs whose episode ended in the last step) for ``num_envs`` arms."""
+def init_batch(vector_env: VectorEnv, num_envs: int, single_obs: Any, single_act: Any, metadata: dict[str, Any], render_mode: str | None) -> None:
+    """The vector env's spaces, metadata, render mode (the arms') and preallocated batch arrays
+    (observations, rewards, flags, and ``_ended``: the envs whose episode ended in the last step)
+    for ``num_envs`` arms."""
     vec: Any = vector_env
     vec.num_envs = num_envs
     vec.metadata = {**metadata, "autoreset_mode": vec.autoreset_mode}
-    vec.render_mode = None
+    vec.render_mode = render_mode
     vec.single_observation_space, vec.single_action_space = single_obs, single_act
     vec.observation_space = batch_space(single_obs, num_envs)
     vec.action_space = batch_space(single_act, num_envs)
@@ -220,9 +266,17 @@ def check_same_step(vector_env: Any) -> None:
         raise ConfigError(f"step_each needs autoreset_mode='same_step', got {vector_env.autoreset_mode.name.lower()!r}")
 
 
-def final_and_info(parts: list[dict[str, Any]]) -> tuple[np.ndarray | None, dict[str, Any]]:
-    """One env's same_step info dicts as (the ended episode's final observation or None, its info)."""
-    return (parts[0]["final_obs"], parts[0]["final_info"]) if len(parts) == 2 else (None, parts[0])
+def final_and_info(parts: list[dict[str, Any]]) -> tuple[np.ndarray | None, dict[str, Any], dict[str, Any] | None]:
+    """One env's same_step info dicts as (the ended episode's final observation or None, its info,
+    the reset's info or None)."""
+    return (parts[0]["final_obs"], parts[0]["final_info"], parts[1]) if len(parts) == 2 else (None, parts[0], None)
+
+
+def call_or_get(env: Any, name: str, args: tuple[Any, ...], kwargs: dict[str, Any]) -> Any:
+    """``env``'s method ``name`` called with the arguments, or its attribute ``name`` if that is not
+    callable (Gymnasium's ``SyncVectorEnv.call`` rule)."""
+    value = getattr(env, name)
+    return value(*args, **kwargs) if callable(value) else value
 
 
 def batch_infos(vector_env: VectorEnv, parts: list[list[dict[str, Any]]]) -> dict[str, Any]:
@@ -285,7 +339,11 @@ def sb3_vec_env(vector_env: Any) -> Any:
     """``vector_env`` (a :class:`JS10VectorEnv` or
     :class:`~js10_env.vector_process.JS10ProcessVectorEnv`, ``same_step`` autoreset) as an SB3 ``VecEnv``: SB3's conventions
     (``terminal_observation`` and ``TimeLimit.truncated`` in the info of an ended episode, the
-    ``episode`` statistics that SB3's ``Monitor`` would add, seeds from ``VecEnv.seed``)."""
+    ``episode`` statistics that SB3's ``Monitor`` would add, seeds from ``VecEnv.seed``, each env's
+    reset info in ``reset_infos`` as ``DummyVecEnv`` keeps them, frames from ``get_images``).
+    Since it writes Monitor's statistics itself, ``env_is_wrapped(Monitor)`` is True, so that SB3's
+    ``evaluate_policy`` counts episodes by them. Reset options are refused (the env takes none)."""
+    from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import VecEnv
 
     class SB3VecEnv(VecEnv):
@@ -300,12 +358,14 @@ def sb3_vec_env(vector_env: Any) -> Any:
             self._start = time.time()
 
         def reset(self) -> np.ndarray:
-            obs, _ = self.vec.reset(seed=list(self._seeds) if any(s is not None for s in self._seeds) else None)
+            if any(self._options):
+                raise ConfigError(f"reset options are not supported by JS10 envs, got {self._options} (set_options)")
+            self.reset_infos = self.vec.reset_each(seed=list(self._seeds) if any(s is not None for s in self._seeds) else None)
             self._reset_seeds()
             self._reset_options()
             self._returns[:] = 0.0
             self._lengths[:] = 0
-            return obs
+            return self.vec._obs.copy()
 
         def step_async(self, actions: np.ndarray) -> None:
             self._actions = actions
@@ -318,13 +378,14 @@ def sb3_vec_env(vector_env: Any) -> Any:
             self._returns += vec._rewards
             self._lengths += 1
             infos = []
-            for i, (final_obs, info) in enumerate(parts):
+            for i, (final_obs, info, reset_info) in enumerate(parts):
                 info = dict(info)
                 if final_obs is not None:
                     info["terminal_observation"] = final_obs
                     info["TimeLimit.truncated"] = bool(vec._truncated[i] and not vec._terminated[i])
-                    info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": round(time.time() - self._start, 6)}
+                    info["episode"] = {"r": round(float(self._returns[i]), 6), "l": int(self._lengths[i]), "t": round(time.time() - self._start, 6)}
                     self._returns[i], self._lengths[i] = 0.0, 0
+                    self.reset_infos[i] = reset_info
                 infos.append(info)
             return vec._obs.copy(), rewards, dones, infos
 
@@ -341,6 +402,9 @@ def sb3_vec_env(vector_env: Any) -> Any:
             return self.vec.call_each(method_name, list(self._get_indices(indices)), *method_args, **method_kwargs)
 
         def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
-            return [False for _ in self._get_indices(indices)]
+            return [wrapper_class is Monitor for _ in self._get_indices(indices)]
+
+        def get_images(self) -> list[Any]:
+            return self.vec.call_each("render", range(self.num_envs))
 
     return SB3VecEnv(vector_env)

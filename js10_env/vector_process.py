@@ -34,11 +34,21 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from js10_env.errors import ConfigError, InputError, Js10Error
-from js10_env.vector import JS10VectorEnv, _autoreset_mode, batch_infos, check_episode_length, check_same_step, final_and_info, init_batch
+from js10_env.vector import (
+    ArmAttributes,
+    JS10VectorEnv,
+    _autoreset_mode,
+    batch_infos,
+    check_episode_length,
+    check_same_step,
+    final_and_info,
+    init_batch,
+)
 
 
 class WorkerError(Js10Error, RuntimeError):
-    """A worker process of :class:`JS10ProcessVectorEnv` died or stopped answering."""
+    """A worker process of :class:`JS10ProcessVectorEnv` died (its pipe closed), or the env is closed.
+    A worker that hangs without dying is waited for, as in Gymnasium's ``AsyncVectorEnv`` by default."""
 
 
 def _serve(conn: Any, num_envs: int, autoreset_mode: str, env_kwargs: dict[str, Any]) -> None:
@@ -48,7 +58,7 @@ def _serve(conn: Any, num_envs: int, autoreset_mode: str, env_kwargs: dict[str, 
     try:
         vec = JS10VectorEnv(num_envs, autoreset_mode=autoreset_mode, **env_kwargs)
         first = vec.envs[0]
-        conn.send(("ok", (vec.single_observation_space, vec.single_action_space, vec.metadata, first.max_steps)))
+        conn.send(("ok", (vec.single_observation_space, vec.single_action_space, vec.metadata, first.max_steps, first.render_mode)))
     except BaseException as exc:  # noqa: BLE001 - handed to the parent, which raises it
         conn.send(("error", _portable(exc)))
         return
@@ -80,8 +90,8 @@ def _answer(vec: JS10VectorEnv, command: str, payload: Any) -> Any:
         name, indices = payload
         return vec.get_attr_each(name, indices)
     if command == "set_attr":
-        name, value, indices = payload
-        return vec.set_attr_each(name, value, indices)
+        name, values, indices = payload
+        return vec.set_attr_values(name, values, indices)
     if command == "call":
         name, args, kwargs, indices = payload
         return vec.call_each(name, indices, *args, **kwargs)
@@ -102,6 +112,17 @@ def _portable(exc: BaseException) -> BaseException:
     return exc
 
 
+def _pickled(command: str, payload: Any) -> bytes:
+    """The message ``(command, payload)`` as a pipe's ``send`` pickles it; an :class:`InputError`
+    naming what cannot be pickled (a lambda, an open file, ...), before anything is sent."""
+    from multiprocessing.reduction import ForkingPickler
+
+    try:
+        return bytes(ForkingPickler.dumps((command, payload)))
+    except Exception as exc:  # noqa: BLE001 - pickling raises many kinds
+        raise InputError(f"the {command} request cannot be sent to a worker process: {type(exc).__name__}: {exc} (the env is left as it was)") from None
+
+
 def arm_split(num_envs: int, workers: int) -> list[int]:
     """How many arms each worker steps: ``num_envs`` shared as evenly as possible, the first
     workers taking one more where it does not divide."""
@@ -109,7 +130,7 @@ def arm_split(num_envs: int, workers: int) -> list[int]:
     return [base + (1 if w < extra else 0) for w in range(workers)]
 
 
-class JS10ProcessVectorEnv(VectorEnv):
+class JS10ProcessVectorEnv(ArmAttributes, VectorEnv):
     """``num_envs`` JS10 arms in ``workers`` processes (see the module docstring).
 
     Args:
@@ -140,13 +161,13 @@ class JS10ProcessVectorEnv(VectorEnv):
             answers, error = self._answers(range(workers))  # each worker's, once its arms are built
             if error is not None:
                 raise error
-            single_obs, single_act, metadata, max_steps = answers[0]
+            single_obs, single_act, metadata, max_steps, render_mode = answers[0]
             check_episode_length(max_episode_steps, max_steps)
         except BaseException:
             self.close(terminate=True)
             raise
         self.max_steps = max_steps
-        init_batch(self, num_envs, single_obs, single_act, metadata)
+        init_batch(self, num_envs, single_obs, single_act, metadata, render_mode)
 
     def _start(self, env_kwargs: dict[str, Any]) -> None:
         context = mp.get_context("forkserver")
@@ -162,12 +183,14 @@ class JS10ProcessVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ messages
     def _exchange(self, command: str, payloads: dict[int, Any]) -> list[Any]:
         """Send each worker of ``payloads`` its ``(command, payload)``, then take their answers in
-        worker order (:meth:`_answers`). Anything that stops the exchange midway (Ctrl-C here, a
+        worker order (:meth:`_answers`). A payload that cannot be pickled is refused before anything
+        is sent, the env left as it was. Anything that stops the exchange midway (Ctrl-C here, a
         dead worker) would leave answers unread: the env is closed and its workers stopped."""
         workers = sorted(payloads)
+        messages = {w: _pickled(command, payloads[w]) for w in workers}
         try:
             for w in workers:
-                self._send(w, command, payloads[w])
+                self._send(w, messages[w])
             answers, error = self._answers(workers)
         except WorkerError:
             raise
@@ -189,9 +212,9 @@ class JS10ProcessVectorEnv(VectorEnv):
             answers.append(value)
         return answers, error
 
-    def _send(self, worker: int, command: str, payload: Any) -> None:
+    def _send(self, worker: int, message: bytes) -> None:
         try:
-            self._pipes[worker].send((command, payload))
+            self._pipes[worker].send_bytes(message)
         except (BrokenPipeError, OSError) as exc:
             self._fail(worker, exc)
 
@@ -219,6 +242,15 @@ class JS10ProcessVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every env (or those of ``options["reset_mask"]``), with the seeds of
         :meth:`JS10VectorEnv.reset <js10_env.vector.JS10VectorEnv.reset>`."""
+        parts = self._reset_parts(seed, options)
+        return self._obs.copy(), batch_infos(self, parts)
+
+    def reset_each(self, seed: int | Sequence[int | None] | None = None) -> list[dict[str, Any]]:
+        """:meth:`JS10VectorEnv.reset_each <js10_env.vector.JS10VectorEnv.reset_each>`: every env
+        reset, its reset info at its index (for :func:`~js10_env.vector.sb3_vec_env`)."""
+        return [info for (info,) in self._reset_parts(seed, None)]
+
+    def _reset_parts(self, seed: int | Sequence[int | None] | None, options: dict[str, Any] | None) -> list[list[dict[str, Any]]]:
         self._check_open()
         seeds = self._seeds(seed)  # type: ignore[arg-type]
         mask = self._reset_mask(options)  # type: ignore[arg-type]
@@ -232,14 +264,14 @@ class JS10ProcessVectorEnv(VectorEnv):
             parts[o : o + self.sizes[w]] = worker_parts
         reset = np.ones(self.num_envs, dtype=np.bool_) if mask is None else mask
         self._terminated[reset] = self._truncated[reset] = self._ended[reset] = False
-        return self._obs.copy(), batch_infos(self, parts)
+        return parts
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One policy step of every arm, all workers at once; ended episodes reset per the autoreset mode."""
         parts = self._step_parts(actions)
         return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), batch_infos(self, parts)
 
-    def step_each(self, actions: np.ndarray) -> list[tuple[np.ndarray | None, dict[str, Any]]]:
+    def step_each(self, actions: np.ndarray) -> list[tuple[np.ndarray | None, dict[str, Any], dict[str, Any] | None]]:
         """:meth:`JS10VectorEnv.step_each <js10_env.vector.JS10VectorEnv.step_each>` (``same_step``
         only; for :func:`~js10_env.vector.sb3_vec_env`)."""
         check_same_step(self)
@@ -269,16 +301,25 @@ class JS10ProcessVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ the arms' attributes
     def get_attr_each(self, name: str, indices: Sequence[int]) -> list[Any]:
         """Attribute ``name`` of each arm in ``indices`` (from its worker)."""
-        return self._per_arm("get_attr", indices, lambda local: (name, local))
+        return self._per_arm("get_attr", indices, lambda arms, local: (name, local))
 
     def set_attr_each(self, name: str, value: Any, indices: Sequence[int]) -> None:
-        self._per_arm("set_attr", indices, lambda local: (name, value, local))
+        """Set attribute ``name`` of each arm in ``indices`` to ``value`` (in its worker)."""
+        self.set_attr_values(name, [value] * len(indices), indices)
+
+    def set_attr_values(self, name: str, values: Sequence[Any], indices: Sequence[int]) -> None:
+        """Set attribute ``name`` of arm ``indices[j]`` to ``values[j]`` (in its worker)."""
+        by_arm = dict(zip((int(i) for i in indices), values, strict=True))
+        self._per_arm("set_attr", indices, lambda arms, local: (name, [by_arm[i] for i in arms], local))
 
     def call_each(self, name: str, indices: Sequence[int], *args: Any, **kwargs: Any) -> list[Any]:
-        """Method ``name`` of each arm in ``indices`` called with the arguments (in its worker)."""
-        return self._per_arm("call", indices, lambda local: (name, args, kwargs, local))
+        """Method ``name`` of each arm in ``indices`` called with the arguments (in its worker; its
+        attribute where that is not callable, as ``SyncVectorEnv.call``)."""
+        return self._per_arm("call", indices, lambda arms, local: (name, args, kwargs, local))
 
     def _per_arm(self, command: str, indices: Sequence[int], payload: Any) -> list[Any]:
+        """``command`` for the arms of ``indices`` on their workers; ``payload(arms, local)`` is a
+        worker's message for its arms (their indices in the whole batch, and in the worker)."""
         self._check_open()
         order = [int(i) for i in indices]
         if any(not 0 <= i < self.num_envs for i in order):
@@ -288,7 +329,7 @@ class JS10ProcessVectorEnv(VectorEnv):
             w = int(np.searchsorted(self.offsets, i, side="right")) - 1
             by_worker.setdefault(w, []).append(i)
         workers = sorted(by_worker)
-        answers = self._exchange(command, {w: payload([i - self.offsets[w] for i in by_worker[w]]) for w in workers})
+        answers = self._exchange(command, {w: payload(by_worker[w], [i - self.offsets[w] for i in by_worker[w]]) for w in workers})
         values: dict[int, Any] = {}
         for w, answer in zip(workers, answers, strict=True):
             for i, value in zip(by_worker[w], answer or [None] * len(by_worker[w]), strict=True):

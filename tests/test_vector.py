@@ -6,6 +6,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from bitwise import assert_same
 
 import js10_env  # noqa: F401 - registers the ids
 from js10_env.errors import ConfigError, InputError
@@ -146,6 +147,69 @@ def test_bad_calls_are_refused_naming_the_argument() -> None:
         vec.step_each(np.zeros(vec.action_space.shape))
 
 
+@pytest.mark.parametrize("mode", ["next_step", "same_step", "disabled"])
+def test_the_native_env_is_gymnasiums_sync_vector_env_to_the_bit(mode: str) -> None:
+    """gym.make_vec's native env against its "sync" mode (Gymnasium's SyncVectorEnv of gym.make envs)
+    with the same seeds and actions, through episode ends (early terminations and time limits):
+    every step's observations, rewards, flags and batched infos, key order and dtypes included;
+    with autoreset disabled, the masked resets of the envs that ended."""
+    env_id, n, seed = "JS10/SingularApproach-v1", 3, 40
+    native = gym.make_vec(env_id, num_envs=n, autoreset_mode=mode)
+    sync = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": native.unwrapped.autoreset_mode})
+    assert_same(native.reset(seed=seed), sync.reset(seed=seed), "reset")
+    actions = _actions(n, native.single_action_space.shape, native.unwrapped.envs[0].max_steps + 6, seed=1)
+    ended = 0
+    for t, action in enumerate(actions):
+        got, want = native.step(action), sync.step(action)
+        assert_same(got, want, f"step {t}")
+        done = want[2] | want[3]
+        ended += int(done.sum())
+        if mode == "disabled" and done.any():
+            assert_same(native.reset(options={"reset_mask": done.copy()}), sync.reset(options={"reset_mask": done.copy()}), f"masked reset {t}")
+    assert ended >= n
+    native.close()
+    sync.close()
+
+
+def test_the_attribute_api_is_sync_vector_envs() -> None:
+    """call, get_attr, set_attr (a value per env or one for all) and np_random_seed as Gymnasium's
+    SyncVectorEnv gives them; a list of the wrong length is refused naming the count."""
+    native = gym.make_vec("JS10/FreeMotion-v0", num_envs=2)
+    sync = gym.make_vec("JS10/FreeMotion-v0", num_envs=2, vectorization_mode="sync")
+    for envs in (native, sync):
+        envs.reset(seed=3)
+        envs.step(np.zeros(envs.action_space.shape))
+        envs.set_attr("label", ["a", "b"])
+    assert native.get_attr("steps") == sync.get_attr("steps") == (1, 1)
+    assert native.get_attr("label") == sync.get_attr("label") == ("a", "b")
+    assert native.call("steps") == (1, 1)  # an attribute that is not callable: its value, as SyncVectorEnv.call
+    assert_same(native.call("action_for", 2500.0, 1.0), sync.call("action_for", 2500.0, 1.0), "call")
+    assert native.np_random_seed == sync.np_random_seed == (3, 4)
+    native.set_attr("label", "c")
+    assert native.get_attr("label") == ("c", "c")
+    with pytest.raises(InputError, match="list or tuple of 2"):
+        native.set_attr("label", ["a", "b", "c"])
+    native.close()
+    sync.close()
+
+
+def test_render_gives_each_arms_frame() -> None:
+    """render_mode="rgb_array": the vector env's render mode, and render() each arm's frame, those of
+    SyncVectorEnv's envs to the bit."""
+    kwargs = {"render_mode": "rgb_array", "width": 64, "height": 48}
+    native = gym.make_vec("JS10/Polishing-v0", num_envs=2, **kwargs)
+    sync = gym.make_vec("JS10/Polishing-v0", num_envs=2, vectorization_mode="sync", **kwargs)
+    assert native.render_mode == sync.render_mode == "rgb_array"
+    for envs in (native, sync):
+        envs.reset(seed=0)
+        envs.step(np.zeros(envs.action_space.shape))
+    frames = native.render()
+    assert len(frames) == 2 and frames[0].shape == (48, 64, 3) and frames[0].any()
+    assert_same(frames, sync.render(), "frames")
+    native.close()
+    sync.close()
+
+
 @pytest.mark.parametrize("bad", [np.nan, np.inf, "text"])
 def test_a_bad_action_of_one_env_is_refused_before_any_env_steps(bad: object) -> None:
     """A non-finite or non-numeric action in row 1 names that env and leaves every env where it
@@ -175,14 +239,16 @@ def test_the_sb3_adapter_refuses_a_bad_action_before_any_env_steps() -> None:
 
 def test_sb3_adapter_follows_sb3s_vecenv_conventions() -> None:
     """Seeds from VecEnv.seed, terminal_observation and TimeLimit.truncated at an episode's end,
-    Monitor's episode statistics, and the same episodes as SB3's DummyVecEnv of gym.make envs."""
+    Monitor's episode statistics (rounded as Monitor rounds them), the reset infos in reset_infos,
+    and the same episodes as SB3's DummyVecEnv of Monitor-wrapped gym.make envs."""
     from stable_baselines3.common.env_util import make_vec_env
 
-    env_id, n = "JS10/SingularApproach-v0", 2
+    env_id, n = "JS10/SingularApproach-v1", 2
     adapter = sb3_vec_env(gym.make_vec(env_id, num_envs=n, autoreset_mode="same_step").unwrapped)
     dummy = make_vec_env(env_id, n_envs=n, seed=7)
     adapter.seed(7)
     np.testing.assert_array_equal(adapter.reset(), dummy.reset())
+    assert_same(adapter.reset_infos, dummy.reset_infos, "reset_infos")  # the randomized plant of each env
     actions = _actions(n, adapter.action_space.shape, 160, seed=2)
     ended = 0
     for action in actions:
@@ -196,9 +262,42 @@ def test_sb3_adapter_follows_sb3s_vecenv_conventions() -> None:
                 ended += 1
                 np.testing.assert_array_equal(info["terminal_observation"], d_info["terminal_observation"])
                 assert info["TimeLimit.truncated"] == d_info["TimeLimit.truncated"]
-                assert info["episode"]["r"] == pytest.approx(d_info["episode"]["r"], rel=1e-6)
+                assert info["episode"]["r"] == d_info["episode"]["r"]
                 assert info["episode"]["l"] == d_info["episode"]["l"]
-    assert ended == n
+        assert_same(adapter.reset_infos, dummy.reset_infos, "reset_infos after an autoreset")
+    assert ended >= n
+    adapter.close()
+    dummy.close()
+
+
+def test_sb3_evaluate_policy_reads_the_adapters_monitor_statistics() -> None:
+    """env_is_wrapped(Monitor) is True (the adapter writes Monitor's statistics), so SB3's
+    evaluate_policy warns of nothing and scores the episodes as over DummyVecEnv with Monitor;
+    reset options, which the env does not take, are refused."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+
+    env_id = "JS10/SingularApproach-v0"
+    adapter = sb3_vec_env(gym.make_vec(env_id, num_envs=1, autoreset_mode="same_step").unwrapped)
+    dummy = make_vec_env(env_id, n_envs=1)
+    assert adapter.env_is_wrapped(Monitor) == dummy.env_is_wrapped(Monitor) == [True]
+    assert adapter.env_is_wrapped(gym.wrappers.TimeLimit) == [False]
+
+    class Thesis:  # the thesis controller's action, every step
+        def predict(self, obs: np.ndarray, **kwargs: object) -> tuple[np.ndarray, None]:
+            return np.stack([adapter.env_method("action_for", 2500.0, 1.0, indices=[0])[0]] * len(obs)), None
+
+    scores = []
+    for venv in (adapter, dummy):
+        venv.seed(3)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UserWarning)  # "not wrapped with a Monitor wrapper"
+            scores.append(evaluate_policy(Thesis(), venv, n_eval_episodes=1, return_episode_rewards=True))
+    assert scores[0] == scores[1]
+    adapter.set_options({"warm": True})
+    with pytest.raises(ConfigError, match="reset options"):
+        adapter.reset()
     adapter.close()
     dummy.close()
 

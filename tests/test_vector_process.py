@@ -8,6 +8,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from bitwise import assert_same
 
 import js10_env  # noqa: F401 - registers the ids
 from js10_env.errors import ConfigError, InputError
@@ -15,24 +16,6 @@ from js10_env.vector import JS10VectorEnv, make_vector_env, sb3_vec_env
 from js10_env.vector_process import JS10ProcessVectorEnv, WorkerError, arm_split
 
 warnings.filterwarnings("ignore", message=".*is out of date.*")
-
-
-def _assert_same(got: object, want: object, where: str = "infos") -> None:
-    """Equal to the bit: dicts with the same keys in the same order, arrays of the same dtype and
-    values (object arrays element by element)."""
-    if isinstance(want, dict):
-        assert isinstance(got, dict) and list(got) == list(want), where
-        for key in want:
-            _assert_same(got[key], want[key], f"{where}[{key!r}]")
-    elif isinstance(want, np.ndarray) and want.dtype == object:
-        assert isinstance(got, np.ndarray) and got.dtype == object and got.shape == want.shape, where
-        for i, (g, w) in enumerate(zip(got, want, strict=True)):
-            _assert_same(g, w, f"{where}[{i}]")
-    elif isinstance(want, np.ndarray):
-        assert isinstance(got, np.ndarray) and got.dtype == want.dtype, where
-        np.testing.assert_array_equal(got, want, err_msg=where)
-    else:
-        assert type(got) is type(want) and (got == want or (got != got and want != want)), where
 
 
 def test_arm_split_shares_the_arms_evenly() -> None:
@@ -53,14 +36,14 @@ def test_the_process_env_gives_the_in_process_envs_episodes_and_infos_to_the_bit
     assert isinstance(procs.unwrapped, JS10ProcessVectorEnv) and procs.unwrapped.sizes == [2, 1]
     assert procs.single_observation_space == local.single_observation_space and procs.action_space == local.action_space
     got, want = procs.reset(seed=11), local.reset(seed=11)
-    _assert_same(got[0], want[0], "reset obs")
-    _assert_same(got[1], want[1], "reset infos")
+    assert_same(got[0], want[0], "reset obs")
+    assert_same(got[1], want[1], "reset infos")
     actions = np.random.default_rng(4).uniform(-1.0, 1.0, (procs.unwrapped.max_steps + 10, *procs.action_space.shape))
     ended = 0
     for t, action in enumerate(actions):
         got, want = procs.step(action), local.step(action)
         for name, g, w in zip(("obs", "rewards", "terminated", "truncated", "infos"), got, want, strict=True):
-            _assert_same(g, w, f"step {t} {name}")
+            assert_same(g, w, f"step {t} {name}")
         ended += int(np.sum(want[2] | want[3]))
     assert ended >= n  # every arm ended an episode and went on
     procs.close()
@@ -252,3 +235,35 @@ def test_an_exception_that_does_not_unpickle_comes_back_as_a_runtime_error() -> 
     assert type(portable) is RuntimeError and "Stubborn: 3 at arm 1" in str(portable) and "Traceback" in str(portable)
     kept = _portable(ConfigError("frame_skip must be >= 1"))
     assert type(kept) is ConfigError and "worker" in kept.__notes__[0]
+
+
+def test_the_attribute_api_over_workers_is_the_in_process_envs() -> None:
+    """call, get_attr, set_attr with a value per arm across the workers, np_random_seed and render:
+    what the in-process env gives."""
+    kwargs = {"num_envs": 3, "render_mode": "rgb_array", "width": 32, "height": 24}
+    procs = gym.make_vec("JS10/FreeMotion-v0", workers=2, **kwargs)
+    local = gym.make_vec("JS10/FreeMotion-v0", **kwargs)
+    for envs in (procs, local):
+        envs.reset(seed=3)
+        envs.step(np.zeros(envs.action_space.shape))
+        envs.set_attr("label", ["a", "b", "c"])  # arms 0, 1 in worker 0, arm 2 in worker 1
+    assert procs.get_attr("label") == local.get_attr("label") == ("a", "b", "c")
+    assert procs.np_random_seed == local.np_random_seed == (3, 4, 5)
+    assert_same(procs.call("action_for", 2500.0, 1.0), local.call("action_for", 2500.0, 1.0), "call")
+    assert procs.render_mode == "rgb_array"
+    assert_same(procs.render(), local.render(), "frames")
+    procs.close()
+    local.close()
+
+
+def test_a_value_that_cannot_be_pickled_is_refused_and_the_env_goes_on() -> None:
+    """set_attr of a lambda cannot reach a worker: an InputError naming the request, before anything
+    is sent, and the env stays open with its arms where they were."""
+    envs = JS10ProcessVectorEnv(2, workers=2, task="FreeMotion")
+    envs.reset(seed=0)
+    with pytest.raises(InputError, match="set_attr request cannot be sent"):
+        envs.set_attr("callback", lambda: None)
+    assert not envs.closed
+    envs.step(np.zeros(envs.action_space.shape))
+    assert envs.get_attr("steps") == (1, 1)
+    envs.close()
