@@ -870,18 +870,16 @@ def _plan(request: _Request, timesteps: int | None, n_envs: int | None) -> _Plan
             hyperparams_from = f"checkpoint {resume_path} (no config.yml next to it; hyperparams below are the YAML's and may differ)"
     resolved.update(request.overrides)
     fallback = FALLBACK_HYPERPARAMS[request.algo]["n_timesteps"]
-    total = int(timesteps if timesteps is not None else resolved.pop("n_timesteps", None) or fallback)
-    resolved.pop("n_timesteps", None)
-    n_envs = int(n_envs if n_envs is not None else resolved.pop("n_envs", None) or 1)
-    resolved.pop("n_envs", None)
+    total = int(_given(timesteps, resolved.pop("n_timesteps", None), fallback))  # an n_timesteps of 0 is refused below, not replaced
+    n_envs = int(_given(n_envs, resolved.pop("n_envs", None), 1))
     yaml_env_kwargs = resolved.pop("env_kwargs", None) or {}
     if not isinstance(yaml_env_kwargs, Mapping):
         raise TrainConfigError(f"env_kwargs must be a mapping, got {yaml_env_kwargs!r}")
     policy = resolved.setdefault("policy", "MlpPolicy")
     if total < 1:
-        raise TrainConfigError(f"--timesteps: must be >= 1, got {total}")
+        raise TrainConfigError(f"--timesteps (or the YAML's n_timesteps): must be >= 1, got {total}")
     if n_envs < 1:
-        raise TrainConfigError(f"--n-envs: must be >= 1, got {n_envs}")
+        raise TrainConfigError(f"--n-envs (or the YAML's n_envs): must be >= 1, got {n_envs}")
     if resume_path is not None and int(_zip_data(resume_path).get("num_timesteps", 0)) >= total:
         raise TrainConfigError(f"--timesteps: {resume_path.name} is already at {_zip_data(resume_path)['num_timesteps']} >= {total} timesteps")
     seed = request.seed
@@ -1130,6 +1128,13 @@ def train(
     finally:
         _close(train_env)
         _close(eval_env)
+
+
+def _given(flag: Any, yaml_value: Any, default: Any) -> Any:
+    """The flag's value, else the YAML's (or the set's), else the default: None alone means not given."""
+    if flag is not None:
+        return flag
+    return default if yaml_value is None else yaml_value
 
 
 def _eval_env_and_model_kwargs(request: _Request, plan: _Plan) -> tuple[VecEnv | None, dict[str, Any]]:

@@ -653,6 +653,8 @@ def run_bench(
         raise ConfigError(f"--episodes must be an int >= 1, got {episodes!r}")
     if not (isinstance(workers, int) and workers >= 1):
         raise ConfigError(f"--workers must be an int >= 1, got {workers!r}")
+    if isinstance(seed, bool) or not (isinstance(seed, int) and seed >= 0):
+        raise ConfigError(f"--seed must be an int >= 0 (the first episode's seed), got {seed!r}")
     if ray_address is not None and not use_ray:
         raise ConfigError(f"--address {ray_address}: needs --ray")
     if use_ray:

@@ -502,8 +502,8 @@ def evaluate(
     _check_env_id(env_id)
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ConfigError(f"episodes must be an int >= 1, got {episodes!r}")
-    if not isinstance(seed, int | np.integer):
-        raise ConfigError(f"seed must be an int, got {seed!r}")
+    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+        raise ConfigError(f"seed must be an int >= 0 (episode i runs reset(seed=seed + i)), got {seed!r}")
     factory, label, kwargs = _policy_factory(policy, env_id, env_kwargs)
     label = policy_name or label
     make_kwargs = dict(kwargs)

@@ -60,10 +60,14 @@ SetsTable = dict[str, dict[str, dict[str, dict[str, Any]]]]
 
 
 # ---------------------------------------------------------------------------- Ray
-def import_ray(flag: str | None = None) -> Any:
-    """The ``ray`` module; ConfigError (naming ``flag``, if given) if it is not installed."""
+def import_ray(flag: str | None = None, tune: bool = False) -> Any:
+    """The ``ray`` module (with ``tune``: and Ray Tune, which a plain ``pip install ray`` lacks);
+    ConfigError (naming ``flag``, if given) if it is not installed."""
     try:
         import ray
+
+        if tune:
+            import ray.tune  # noqa: F401
     except ImportError:
         raise ConfigError(f"{flag}: {RAY_MISSING}" if flag else RAY_MISSING) from None
     return ray
@@ -83,7 +87,10 @@ def ray_session(address: str | None = None, num_cpus: int | None = None, flag: s
         yield ray
         return
     if address is not None:
-        ray.init(address=address)
+        try:
+            ray.init(address=address)
+        except ConnectionError as exc:
+            raise ConfigError(f"{flag} {address}: cannot connect to a Ray cluster there: {exc}") from None
     else:
         ray.init(address="local", num_cpus=num_cpus, include_dashboard=False, _node_ip_address="127.0.0.1")
     try:
@@ -365,7 +372,8 @@ def run_trials(
     for result in grid:
         outcome = outcomes[result.config["trial"]["tag"]]
         if result.error is not None:
-            outcome.error = f"{type(result.error).__name__}: {result.error}".strip()
+            error = getattr(result.error, "cause", None) or result.error  # the trial's own exception, not Ray's wrapper
+            outcome.error = f"{type(error).__name__}: {error}".strip()
         elif "run_dir" in (result.metrics or {}):
             outcome.run_dir = Path(result.metrics["run_dir"])
         else:
@@ -438,9 +446,11 @@ def run_sweep(
     """Run the grid as Tune trials and score the final models (see the module docstring).
     ``train_kwargs`` go to every :func:`~js10_env.agents.train.train` call (timesteps, n_envs, vec,
     eval_freq, eval_episodes, checkpoint_freq). Every argument is checked before Ray starts."""
-    import_ray()
+    import_ray(tune=True)
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ConfigError(f"--episodes: must be an int >= 1, got {episodes!r}")
+    if isinstance(eval_seed, bool) or not (isinstance(eval_seed, int) and eval_seed >= 0):
+        raise ConfigError(f"--eval-seed: must be an int >= 0, got {eval_seed!r}")
     if not (isinstance(max_failures, int) and max_failures >= 0):
         raise ConfigError(f"--max-failures: must be an int >= 0, got {max_failures!r}")
     if not cpus_per_trial > 0:
@@ -451,10 +461,20 @@ def run_sweep(
     _check_train_kwargs(dict(train_kwargs or {}))
     trials = build_grid(env_ids, algos, seeds, set_names, load_sets(sets_file))
     root = Path(run_root).resolve()
-    with ray_session(address, num_cpus):
+    if (root / "_tune" / name).exists():
+        raise ConfigError(f"--name: a sweep named {name!r} exists in {root / '_tune'}; give another name (or another --run-root)")
+    with ray_session(address, num_cpus) as ray:
+        _check_cpus_per_trial(ray, cpus_per_trial)
         outcomes = run_trials(trials, root, name, dict(train_kwargs or {}), max_failures, cpus_per_trial, command, trial_fn)
         records, scoring_failures = score_final_models(outcomes, episodes, eval_seed)
     return SweepResult(outcomes, records, scoring_failures)
+
+
+def _check_cpus_per_trial(ray: Any, cpus_per_trial: float) -> None:
+    """A trial must fit the connected Ray's CPUs, or Tune would wait for it for ever."""
+    cpus = float(ray.cluster_resources().get("CPU", 0.0))
+    if cpus_per_trial > cpus:
+        raise ConfigError(f"--cpus-per-trial: {cpus_per_trial:g} is more than the {cpus:g} CPUs of the Ray instance: no trial could start")
 
 
 def _check_train_kwargs(kwargs: Mapping[str, Any]) -> None:
@@ -483,13 +503,13 @@ def print_outcome(result: SweepResult, console: Any = None) -> None:
     for o in result.outcomes:
         retried = f" after {o.retries} retr{'y' if o.retries == 1 else 'ies'}" if o.retries else ""
         if o.run_dir is not None:
-            console.print(f"{o.trial.tag}: done{retried}: {o.run_dir}", highlight=False)
+            console.print(f"{o.trial.tag}: done{retried}: {o.run_dir}", highlight=False, markup=False)
         else:
-            console.print(f"{o.trial.tag}: FAILED{retried}: {o.error}", style="red", highlight=False)
+            console.print(f"{o.trial.tag}: FAILED{retried}: {o.error}", style="red", highlight=False, markup=False)
     if result.records:
         print_tables(result.records, which="primary", console=Console())
     for line in result.scoring_failures:
-        console.print(line, style="red", highlight=False)
+        console.print(line, style="red", highlight=False, markup=False)
 
 
 def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
@@ -536,6 +556,9 @@ def sweep_main(args: argparse.Namespace) -> int:
 
     keys = ("timesteps", "n_envs", "vec", "eval_freq", "eval_episodes", "checkpoint_freq")
     train_kwargs = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    if args.json is not None and args.json.is_dir():
+        print(f"js10 sweep: error: --json {args.json}: is a folder; give a file name", file=sys.stderr)
+        return 2
     try:
         result = run_sweep(
             args.env, args.algo, args.seeds, args.sets, args.sets_file, args.run_root, train_kwargs, args.episodes, args.eval_seed,

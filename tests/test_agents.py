@@ -201,6 +201,8 @@ def test_bad_arguments_exit(argv: list[str], needle: str, capsys: pytest.Capture
         (["--env", ENV, "--algo", "sac", "--env-kwargs", "task_dof=5"], "--env-kwargs"),
         (["--env", ENV, "--algo", "ppo", "--seed", "499999", "--n-envs", "2"], "--seed"),
         (["--env", ENV, "--algo", "sac", "--resume", "missing.zip"], "--resume"),
+        (["--env", ENV, "--algo", "ppo", "--hyperparams", "n_timesteps=0"], "n_timesteps): must be >= 1, got 0"),  # not the 400 000 fallback
+        (["--env", ENV, "--algo", "ppo", "--hyperparams", "n_envs=0"], "n_envs): must be >= 1, got 0"),  # not 1
     ],
 )
 def test_bad_values_error(extra: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

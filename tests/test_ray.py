@@ -90,7 +90,7 @@ def test_sweep_retries_a_failed_trial_and_reports_what_still_fails(local_ray: An
     result = run_sweep([ENV_ID], ["ppo"], [0, 1], ["tiny"], sets_file, tmp_path / "runs", kwargs, episodes=1, max_failures=1, trial_fn=flaky)
     ok, failed = result.outcomes
     assert ok.retries == 1 and ok.run_dir is not None and (ok.run_dir / "final_model.zip").is_file()
-    assert failed.retries == 1 and failed.run_dir is None and "injected failure" in (failed.error or "")
+    assert failed.retries == 1 and failed.run_dir is None and (failed.error or "").startswith("RuntimeError: injected failure")  # not Ray's wrapper
     assert result.failed == [failed] and [r.policy for r in result.records] == ["ppo/tiny_seed0"]
 
 
@@ -114,6 +114,46 @@ def test_sweep_arguments_are_checked_before_ray_starts(tmp_path: Path, sets_file
         run_sweep(["JS10/Nope-v0"])
     with pytest.raises(ConfigError, match="--num-cpus: a cluster"):
         run_sweep([ENV_ID], address="127.0.0.1:6379", num_cpus=2)
+    with pytest.raises(ConfigError, match="--eval-seed: must be an int >= 0"):
+        run_sweep([ENV_ID], eval_seed=-1)
+    (tmp_path / "runs" / "_tune" / "taken").mkdir(parents=True)
+    with pytest.raises(ConfigError, match="--name: a sweep named 'taken' exists"):
+        run_sweep([ENV_ID], run_root=tmp_path / "runs", name="taken")
+
+
+def test_sweep_refuses_a_trial_larger_than_the_ray_instance(local_ray: Any, tmp_path: Path, sets_file: Path) -> None:
+    """More CPUs per trial than the Ray instance has: refused, where Tune would wait for ever."""
+    from js10_env.sweep import run_sweep
+
+    with pytest.raises(ConfigError, match="--cpus-per-trial: 3 is more than the 2 CPUs"):
+        run_sweep([ENV_ID], ["ppo"], [0], ["tiny"], sets_file, tmp_path / "runs", cpus_per_trial=3.0)
+
+
+def test_an_unreachable_cluster_is_a_config_error_naming_the_flag(monkeypatch: pytest.MonkeyPatch) -> None:
+    """ray.init's ConnectionError (no cluster at the address) as a ConfigError naming --address."""
+    from js10_env.sweep import ray_session
+
+    def refuse(**kwargs: Any) -> None:
+        raise ConnectionError("Could not find any running Ray instance.")
+
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+    monkeypatch.setattr(ray, "init", refuse)
+    with pytest.raises(ConfigError, match="--address auto: cannot connect to a Ray cluster there: Could not find"), ray_session("auto"):
+        pass
+
+
+def test_sweep_output_prints_errors_as_they_are(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A failed trial's error is printed as written (no rich markup: brackets stay), and --json
+    naming a folder is refused before the sweep runs."""
+    from js10_env.cli import main
+    from js10_env.sweep import SweepResult, SweepTrial, TrialOutcome, print_outcome
+
+    failed = TrialOutcome(SweepTrial(ENV_ID, "ppo", 0), error="ConfigError: vec must be one of [dummy, subproc], got [/tmp/x]")
+    print_outcome(SweepResult([failed], [], ["scoring [bold]x[/bold] failed"]))
+    err = capsys.readouterr().err
+    assert "one of [dummy, subproc], got [/tmp/x]" in err and "scoring [bold]x[/bold] failed" in err
+    assert main(["sweep", "--env", ENV_ID, "--json", str(tmp_path)]) == 2
+    assert "--json" in capsys.readouterr().err
 
 
 def _plain(path: Path) -> list[dict[str, Any]]:
@@ -143,6 +183,8 @@ def test_bench_address_needs_ray(tmp_path: Path) -> None:
 
     with pytest.raises(ConfigError, match="--address 127.0.0.1:6379: needs --ray"):
         run_bench(out=tmp_path, ray_address="127.0.0.1:6379", learned=False)
+    with pytest.raises(ConfigError, match="--seed must be an int >= 0"):
+        run_bench(out=tmp_path, seed=-1, learned=False)
 
 
 def test_rllib_example_trains_a_few_iterations(local_ray: Any) -> None:
