@@ -227,11 +227,8 @@ def _worker(kind: str, job: BenchJob, episodes: int, seed: int) -> EvalResult:
 
 def pool_seeds(records: Sequence[EvalResult]) -> list[EvalResult]:
     """Add, after the rows of each learned policy trained with several seeds (names ending in
-    ``_seed<S>``), one pooled row: all its episodes from every seed aggregated together, so the
-    interval covers both the training-seed and the episode spread."""
+    ``_seed<S>``), one pooled row (:func:`pooled_record`)."""
     import re
-
-    from js10_env.evaluation import aggregate
 
     out: list[EvalResult] = []
     groups: dict[tuple[str, str], list[EvalResult]] = {}
@@ -246,22 +243,48 @@ def pool_seeds(records: Sequence[EvalResult]) -> list[EvalResult]:
         later = [x for x in records[records.index(r) + 1 :] if x.env_id == r.env_id and re.match(re.escape(key[1]) + r"_seed\d+(\.zip)?$", x.policy)]
         if later or len(members) < 2:
             continue
-        names = sorted({n for m in members for n in m.per_episode})
-        per_episode = {n: [v for m in members for v in m.per_episode.get(n, [math.nan] * m.episodes)] for n in names}
-        out.append(
-            EvalResult(
-                env_id=r.env_id,
-                policy=f"{key[1]} ({len(members)} seeds pooled)",
-                episodes=sum(m.episodes for m in members),
-                seed=members[0].seed,
-                env_kwargs=members[0].env_kwargs,
-                metrics={n: aggregate(v) for n, v in per_episode.items()},
-                per_episode=per_episode,
-                success_rate=sum(m.success_rate * m.episodes for m in members) / sum(m.episodes for m in members),
-                wall_time_s=sum(m.wall_time_s for m in members),
-            )
-        )
+        out.append(pooled_record(f"{key[1]} ({len(members)} seeds pooled)", members))
     return out
+
+
+def pooled_record(name: str, members: Sequence[EvalResult]) -> EvalResult:
+    """One row for the training seeds ``members`` of a policy.
+
+    Where they ran the same evaluation episodes (the same first seed and count: the same plants and
+    task draws, as in the bench), those episodes are the independent units, and each seed's value
+    of one episode is not: the seeds' values move together over the plants. So each episode's
+    value is the mean over the seeds (undefined if any seed's is), and the interval is over the
+    episodes (n = the episode count): a cluster-robust interval, with the plant as the cluster.
+    Counting the seeds' values as independent episodes would narrow the interval by about the
+    square root of the seed count without any new plant. Members that ran different episodes are
+    independent, and their episodes are pooled as they are."""
+    from js10_env.evaluation import aggregate
+
+    names = sorted({n for m in members for n in m.per_episode})
+    shared = len({(m.seed, m.episodes) for m in members}) == 1
+    if shared:
+        episodes = members[0].episodes
+        per_episode = {n: _seed_means([m.per_episode.get(n, [math.nan] * episodes) for m in members]) for n in names}
+    else:
+        episodes = sum(m.episodes for m in members)
+        per_episode = {n: [v for m in members for v in m.per_episode.get(n, [math.nan] * m.episodes)] for n in names}
+    total = sum(m.episodes for m in members)
+    return EvalResult(
+        env_id=members[0].env_id,
+        policy=name,
+        episodes=episodes,
+        seed=members[0].seed,
+        env_kwargs=members[0].env_kwargs,
+        metrics={n: aggregate(v) for n, v in per_episode.items()},
+        per_episode=per_episode,
+        success_rate=sum(m.success_rate * m.episodes for m in members) / total,
+        wall_time_s=sum(m.wall_time_s for m in members),
+    )
+
+
+def _seed_means(values: Sequence[Sequence[float]]) -> list[float]:
+    """Per episode, the mean of the seeds' values (in seed order); NaN if any seed's is NaN."""
+    return [math.fsum(column) / len(column) if not any(math.isnan(v) for v in column) else math.nan for column in zip(*values, strict=True)]
 
 
 def pool_by_row(records: Sequence[EvalResult]) -> list[EvalResult]:
@@ -402,7 +425,8 @@ def _row_cells(r: EvalResult, base: EvalResult, criteria: Sequence[tuple[str, st
     cells, failed, incomparable = [], False, False
     for metric, rule in criteria:
         lm, bm = r.metrics.get(metric), base.metrics.get(metric)
-        if ood and lm and bm and math.isnan(float(bm.get("mean", math.nan))) and not math.isnan(float(lm.get("mean", math.nan))):
+        learned_everywhere = bool(lm) and int(lm.get("n", r.episodes)) == r.episodes  # defined in every episode
+        if ood and learned_everywhere and bm and math.isnan(float(bm.get("mean", math.nan))):
             cells.append(f"{metric}: {lm['mean']:.4g} vs none ({NO_BASELINE_VALUE})")
             incomparable = True
             continue
@@ -480,9 +504,9 @@ def _verdict_word(ood: bool, status: str, bold_fail: bool) -> str:
 
 _MATRIX_TEXT = {
     "thesis": (
-        "On plants they never saw: the -v1 and -v2 verdicts per split",
-        "Learned -v1 and -v2 policies (pooled over their seeds) against the best thesis variant: on `nominal` and `randomized` the "
-        "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) and no "
+        "The -v1 and -v2 verdicts per split: the nominal plant, new randomized draws, plants outside the training ranges",
+        "Learned -v1 and -v2 policies (pooled over their seeds as above) against the best thesis variant: on `nominal` and `randomized` the "
+        "v0 criteria; on each OOD plant, no worse by more than max(10 %, 0.05 mm / 0.02 s / 2 N / 0.1 N / 10 N m) (a collision count: no more) and no "
         'early end where it finishes; "not comparable" where the baseline has no value to compare with (it never touches the '
         "workpiece) and nothing else fails. The criteria behind each cell and the score tables per split: `results/results.md`.",
     ),
@@ -496,7 +520,7 @@ _MATRIX_TEXT = {
 
 
 _VERDICT_TEXT = {
-    "thesis": ("best thesis variant", "On plants they never saw: the -v1 and -v2 verdicts"),
+    "thesis": ("best thesis variant", "The -v1 and -v2 verdicts per split"),
     "servo": ("servo alone", "The -v1 and -v2 policies against the servo alone (information)"),
 }
 """results.md's verdict table per comparator: (what the learned policy is compared with, title)."""
@@ -581,7 +605,8 @@ def summary_markdown(records: Sequence[EvalResult], command: str, split_records:
     split), how the learned policies were trained; results.md has every metric."""
     lines = [
         f"Generated by `{command}` (do not edit by hand: rerun it); every metric in `results/results.md`. "
-        "Cells are mean [95 % Student-t CI of the mean] over the same evaluation seeds.",
+        "Cells are mean [95 % Student-t CI of the mean] over the same evaluation seeds; a pooled row's values are, per "
+        "evaluation episode, its seeds' mean (the seeds ran the same plants, so the interval's n is the episode count).",
         "",
         markdown_table(records, which="primary", heading_level=4, notes=False).rstrip(),
     ]
@@ -599,7 +624,8 @@ def results_markdown(
     """results.md: a note on how it was made, the score tables, the v1 splits, the thesis-setting runs, the figure list."""
     lines = [
         f"Generated by `{command}` (do not edit by hand: rerun it). Each policy runs on its own task's "
-        "randomized setting on the same evaluation seeds; cells are mean [95 % Student-t CI of the mean]; "
+        "randomized setting on the same evaluation seeds; cells are mean [95 % Student-t CI of the mean]; a pooled row's "
+        "values are, per evaluation episode, its seeds' mean (n: the episode count); "
         "`(n=k)` marks metrics that are undefined in some episodes (e.g. no contact). "
         "`success` is the env's `is_success` at the last step; `terminated` the fraction of episodes ended early.",
         "",

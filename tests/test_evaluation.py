@@ -355,8 +355,8 @@ def test_seed_pooling_and_the_beat_verdict() -> None:
     base = rec("baseline:polishing-eq4.19", [40, 41, 39], [2.5, 2.6, 2.4], [0.6, 0.61, 0.59], [0.3, 0.31, 0.29])
     good = [rec(f"agents/policies/Polishing/ppo_seed{s}.zip", [20, 21, 22], [1.5, 1.6, 1.4], [0.4, 0.41, 0.39], [0.3, 0.3, 0.3]) for s in range(3)]
     pooled = pool_seeds([base, *good])
-    assert [r.policy for r in pooled][-1] == "agents/policies/Polishing/ppo (3 seeds pooled)" and pooled[-1].episodes == 9
-    assert pooled[-1].per_episode["impact_peak_N"] == [20, 21, 22] * 3
+    assert [r.policy for r in pooled][-1] == "agents/policies/Polishing/ppo (3 seeds pooled)" and pooled[-1].episodes == 3
+    assert pooled[-1].per_episode["impact_peak_N"] == [20, 21, 22]  # per evaluation episode, the seeds' mean
     assert "beats it" in verdict_markdown(pooled) and "does not" not in verdict_markdown(pooled)
     slow = [rec(f"agents/policies/Polishing/ppo_seed{s}.zip", [20, 21, 22], [3.0, 3.1, 2.9], [0.4, 0.41, 0.39], [0.3, 0.3, 0.3]) for s in range(3)]
     text = verdict_markdown(pool_seeds([base, *slow]))
@@ -365,7 +365,35 @@ def test_seed_pooling_and_the_beat_verdict() -> None:
     nan = float("nan")
     hover = rec("agents/policies/Polishing/ppo_seed2.zip", [nan, nan, nan], [nan, nan, nan], [nan, nan, nan], [nan, nan, nan])
     text = verdict_markdown(pool_seeds([base, *good[:2], hover]))
-    assert "does not beat it" in text and "impact_peak_N: defined in 6 of 9 episodes NO" in text
+    assert "does not beat it" in text and "impact_peak_N: n/a" in text
+    # a seed that misses the workpiece in one episode: that episode is undefined for the pool
+    once = rec("agents/policies/Polishing/ppo_seed2.zip", [nan, 21, 22], [nan, 1.6, 1.4], [nan, 0.41, 0.39], [nan, 0.3, 0.3])
+    text = verdict_markdown(pool_seeds([base, *good[:2], once]))
+    assert "does not beat it" in text and "impact_peak_N: defined in 2 of 3 episodes NO" in text
+
+
+def test_pooled_seeds_on_the_same_episodes_are_not_independent_episodes() -> None:
+    """Seeds scored on the same evaluation episodes (the bench's case): the pooled interval is over
+    the episodes of the seeds' means, n = the episode count (by hand: mean +- t(0.975, 2) s / sqrt(3)),
+    not over the seeds' values as if each were a new plant (which would narrow it by sqrt(3) for
+    three identical seeds). Seeds scored on different episodes are independent and pooled as they are."""
+    from js10_env.bench import pool_seeds
+    from js10_env.evaluation import EvalResult, aggregate
+
+    def rec(name: str, values: list[float], seed: int = 1_000_000) -> EvalResult:
+        per = {"impact_peak_N": values}
+        return EvalResult("JS10/Polishing-v1", name, len(values), seed, {}, {"impact_peak_N": aggregate(values)}, per, 1.0, 1.0)
+
+    seeds = [[10.0, 20.0, 33.0], [12.0, 22.0, 35.0], [11.0, 18.0, 31.0]]  # the same three plants, a seed offset each
+    pooled = pool_seeds([rec(f"p/ppo_seed{s}", v) for s, v in enumerate(seeds)])[-1]
+    means = [11.0, 20.0, 33.0]
+    sd = math.sqrt(sum((m - 64.0 / 3.0) ** 2 for m in means) / 2.0)
+    half = 4.302652729911275 * sd / math.sqrt(3.0)  # Student t, 2 degrees of freedom
+    got = pooled.metrics["impact_peak_N"]
+    assert pooled.episodes == 3 and got["n"] == 3 and got["mean"] == pytest.approx(64.0 / 3.0)
+    assert (got["ci95_low"], got["ci95_high"]) == pytest.approx((64.0 / 3.0 - half, 64.0 / 3.0 + half))
+    apart = pool_seeds([rec(f"p/ppo_seed{s}", v, seed=1_000_000 + 3 * s) for s, v in enumerate(seeds)])[-1]
+    assert apart.episodes == 9 and apart.metrics["impact_peak_N"]["n"] == 9  # other episodes: independent
 
 
 @pytest.mark.parametrize("command", ["eval", "bench", "plot", "train"])
@@ -449,6 +477,9 @@ def test_split_rows_and_the_ood_verdict_tolerances() -> None:
     ended = [no_value[0], rec(learned, "ood", "high_friction", [1.0, 1.1, 0.9], [0, 1, 0])]
     row = next(line for line in split_verdict_markdown(records + ended).splitlines() if "`high_friction`" in line)
     assert row.endswith("| **worse** |")
+    rarely = [no_value[0], rec(learned, "ood", "high_friction", [1.0, 1.1, nan], [0, 0, 0])]  # the learned one defined in 2 of 3
+    row = next(line for line in split_verdict_markdown(records + rarely).splitlines() if "`high_friction`" in line)
+    assert row.endswith("| **worse** |") and "defined in 2 of 3 episodes NO" in row
     matrix = next(line for line in split_matrix_markdown(records + no_value).splitlines() if line.startswith("| JS10/FreeMotion-v1"))
     assert [c.strip() for c in matrix.strip("|").split("|")][4] == "not comparable"
 
