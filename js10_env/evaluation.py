@@ -440,12 +440,23 @@ def run_episode(
     return {k: float(v) for k, v in metrics.items()}, bool(info.get("is_success", False)), ret, steps, trace
 
 
+PLANT_OPTIONS = ("plant", "plant_effects", "exact_plant", "plant_randomization")
+"""The env options that choose the plant: where ``env_kwargs`` sets one (an evaluation split's row
+does), a policy's own plant options are dropped, so that the row's plant is the one that runs
+(``plant_effects`` kept under ``plant_randomization=True`` would run a fixed plant)."""
+
+
 def _policy_factory(policy: Policy | str, env_id: str, env_kwargs: Mapping[str, Any] | None) -> tuple[Callable[[Any], Any], str, dict[str, Any]]:
     """(a function of the env that gives the policy, its label, the env kwargs with a spec's own
-    kwargs under ``env_kwargs``) for a spec string or an object with ``predict``."""
+    kwargs under ``env_kwargs``, its plant options dropped where ``env_kwargs`` chooses the plant,
+    :data:`PLANT_OPTIONS`) for a spec string or an object with ``predict``."""
     if isinstance(policy, str):
         resolved = resolve_policy(policy, env_id)
-        return resolved.factory, resolved.label, {**resolved.env_kwargs, **dict(env_kwargs or {})}
+        given = dict(env_kwargs or {})
+        own = dict(resolved.env_kwargs)
+        if any(k in given for k in PLANT_OPTIONS):
+            own = {k: v for k, v in own.items() if k not in PLANT_OPTIONS}
+        return resolved.factory, resolved.label, {**own, **given}
     if hasattr(policy, "predict"):
         return (lambda env: policy), getattr(policy, "name", type(policy).__name__), dict(env_kwargs or {})
     raise ConfigError(f"policy must have predict() or be a spec string, got {type(policy).__name__}")
@@ -578,7 +589,7 @@ def evaluate_split(
     task = env_id.split("/", 1)[-1].rsplit("-", 1)[0]
     out = []
     for name, row_kwargs in split_rows(split, task, plant):
-        kwargs = {k: v for k, v in dict(env_kwargs or {}).items() if k not in ("plant", "plant_effects", "exact_plant", "plant_randomization")}
+        kwargs = {k: v for k, v in dict(env_kwargs or {}).items() if k not in PLANT_OPTIONS}
         record = evaluate(env_id, policy, episodes, seed, {**kwargs, **row_kwargs}, deterministic, progress=progress, policy_name=policy_name)
         record.split, record.plant = split, name
         out.append(record)

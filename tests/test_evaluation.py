@@ -538,3 +538,23 @@ def test_the_servo_tier_gets_split_rows_and_its_own_matrix() -> None:
     assert split_matrix_markdown([r for r in records if "servo" not in r.policy], "servo") == ""  # no servo rows: no table
     with pytest.raises(ConfigError, match="against must be one of"):
         split_matrix_markdown(records, "oracle")
+
+
+def test_a_split_row_chooses_the_plant_over_a_policys_own_plant_options(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A policy whose own env kwargs fix a plant (plant_effects), scored on the randomized split: its
+    plant options give way to the row's, so each episode draws its plant (fixed, all three would be
+    one plant); without a split its own plant stays."""
+    from js10_env import evaluation
+    from js10_env.arm import PlantEffects
+
+    real = evaluation.resolve_policy
+
+    def fixed_plant(spec: str, env_id: str | None) -> evaluation.ResolvedPolicy:
+        resolved = real(spec, env_id)
+        return evaluation.ResolvedPolicy(resolved.label, {**resolved.env_kwargs, "plant_effects": PlantEffects.exact()}, resolved.factory, resolved.env_id)
+
+    monkeypatch.setattr(evaluation, "resolve_policy", fixed_plant)
+    (record,) = evaluation.evaluate_split("JS10/SingularApproach-v1", "baseline:singular-escape", "randomized", episodes=3)
+    assert len({json.dumps(p, sort_keys=True) for p in record.plants}) == 3  # a new plant per episode
+    _, _, kwargs = evaluation._policy_factory("baseline:singular-escape", "JS10/SingularApproach-v1", None)
+    assert kwargs["plant_effects"] == PlantEffects.exact()
