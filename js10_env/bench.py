@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from js10_env.errors import ConfigError, Js10Error
-from js10_env.evaluation import DEFAULT_SEED, EvalResult, episode_line, evaluate, markdown_table, model_metadata, print_tables, to_json
+from js10_env.evaluation import DEFAULT_SEED, EvalResult, check_first_seed, episode_line, evaluate, markdown_table, model_metadata, print_tables, to_json
 
 README_START = "<!-- js10-bench:start -->"
 README_END = "<!-- js10-bench:end -->"
@@ -679,8 +679,7 @@ def run_bench(
         raise ConfigError(f"--episodes must be an int >= 1, got {episodes!r}")
     if not (isinstance(workers, int) and workers >= 1):
         raise ConfigError(f"--workers must be an int >= 1, got {workers!r}")
-    if isinstance(seed, bool) or not (isinstance(seed, int) and seed >= 0):
-        raise ConfigError(f"--seed must be an int >= 0 (the first episode's seed), got {seed!r}")
+    check_first_seed("--seed", seed)
     if ray_address is not None and not use_ray:
         raise ConfigError(f"--address {ray_address}: needs --ray")
     if use_ray:

@@ -446,6 +446,13 @@ does), a policy's own plant options are dropped, so that the row's plant is the 
 (``plant_effects`` kept under ``plant_randomization=True`` would run a fixed plant)."""
 
 
+def check_first_seed(name: str, seed: object) -> None:
+    """An evaluation's first seed (episode i runs ``reset(seed=seed + i)``): an int >= 0, else a
+    ConfigError naming ``name`` (the argument or flag)."""
+    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+        raise ConfigError(f"{name} must be an int >= 0 (episode i runs reset(seed=first + i)), got {seed!r}")
+
+
 def _policy_factory(policy: Policy | str, env_id: str, env_kwargs: Mapping[str, Any] | None) -> tuple[Callable[[Any], Any], str, dict[str, Any]]:
     """(a function of the env that gives the policy, its label, the env kwargs with a spec's own
     kwargs under ``env_kwargs``, its plant options dropped where ``env_kwargs`` chooses the plant,
@@ -513,8 +520,7 @@ def evaluate(
     _check_env_id(env_id)
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ConfigError(f"episodes must be an int >= 1, got {episodes!r}")
-    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
-        raise ConfigError(f"seed must be an int >= 0 (episode i runs reset(seed=seed + i)), got {seed!r}")
+    check_first_seed("seed", seed)
     factory, label, kwargs = _policy_factory(policy, env_id, env_kwargs)
     label = policy_name or label
     make_kwargs = dict(kwargs)

@@ -48,7 +48,7 @@ from typing import Any
 import yaml
 
 from js10_env.errors import ConfigError, Js10Error
-from js10_env.evaluation import DEFAULT_SEED, EvalResult
+from js10_env.evaluation import DEFAULT_SEED, EvalResult, check_first_seed
 
 SETS_FILE = "sets.yml"
 DEFAULT_SET = "default"
@@ -449,8 +449,7 @@ def run_sweep(
     import_ray(tune=True)
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ConfigError(f"--episodes: must be an int >= 1, got {episodes!r}")
-    if isinstance(eval_seed, bool) or not (isinstance(eval_seed, int) and eval_seed >= 0):
-        raise ConfigError(f"--eval-seed: must be an int >= 0, got {eval_seed!r}")
+    check_first_seed("--eval-seed:", eval_seed)  # the colon: this module's style of message
     if not (isinstance(max_failures, int) and max_failures >= 0):
         raise ConfigError(f"--max-failures: must be an int >= 0, got {max_failures!r}")
     if not cpus_per_trial > 0:
